@@ -1,0 +1,56 @@
+"""contactgym: Gymnasium environments for contact-rich manipulation in PyBullet.
+
+``import contactgym`` registers every env id (``gymnasium.make("contactgym/<Name>-v0")``);
+``gymnasium.register_envs(contactgym)`` works too. Baselines: :func:`list_baselines` and
+:func:`make_baseline`.
+"""
+
+from __future__ import annotations
+
+import gymnasium
+from gymnasium.envs.registration import register, registry
+
+from .registration import ENTRY_POINTS
+
+__version__ = "0.1.0"
+
+for _env_id, _entry in ENTRY_POINTS.items():
+    if _env_id not in registry:
+        register(id=_env_id, entry_point=_entry)
+
+
+def env_ids() -> list[str]:
+    """The registered contactgym env ids."""
+    return sorted(ENTRY_POINTS)
+
+
+def _env_class(env_id: str):
+    from .envs.base import resolve_factory
+
+    if env_id not in ENTRY_POINTS:
+        raise ValueError(f"unknown env id {env_id!r}; registered: {env_ids()}")
+    return resolve_factory(ENTRY_POINTS[env_id])
+
+
+def list_baselines(env_id: str) -> list[str]:
+    """Names of the analytic baselines shipped for an env id."""
+    return list(_env_class(env_id).baselines)
+
+
+def make_baseline(env, name: str, **overrides):
+    """Build baseline ``name`` for ``env`` (a made env, wrapped or not); ``overrides`` set gains.
+
+    The policy reads only the observation and ``env.unwrapped.controller_context()``.
+    """
+    from .envs.base import resolve_factory
+
+    base = env.unwrapped
+    table = type(base).baselines
+    if name not in table:
+        raise ValueError(
+            f"no baseline {name!r} for {type(base).__name__}; available: {list(table)}"
+        )
+    return resolve_factory(table[name])(base, **overrides)
+
+
+__all__ = ["__version__", "env_ids", "gymnasium", "list_baselines", "make_baseline"]

@@ -1,0 +1,14 @@
+"""Analytic controllers of the four papers, plain numpy (one module per law)."""
+
+from .base import Policy, torque_to_action
+from .free_motion import FreeMotionLaw, jacobian_transpose_torque, psi
+from .local_surface import LocalSurfaceEstimator
+
+__all__ = [
+    "FreeMotionLaw",
+    "LocalSurfaceEstimator",
+    "Policy",
+    "jacobian_transpose_torque",
+    "psi",
+    "torque_to_action",
+]

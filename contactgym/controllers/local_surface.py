@@ -1,0 +1,65 @@
+"""Local surface estimation from the measured force (thesis 3.1-3.5, 4.4-4.5, 5.1), numpy only.
+
+The unknown surface is replaced, at every sample, by its tangent plane through the delayed
+measured point: J_phi_x = f_e^T/||f_e|| (3.5), phi^(x) = J_phi_x (x(t) - x(t - tau)) (5.1).
+Shared by the surface-tracking PID baseline and the teleoperation master/slave laws.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+
+import numpy as np
+
+
+class LocalSurfaceEstimator:
+    """Normal from force and a delayed point, with the last normal held through force dropouts.
+
+    Args:
+        delay_steps: tau / T, the differencing delay in samples (>= 1).
+        min_force: below this force magnitude (N) the contact counts as lost and the previous
+            normal is kept (spec 7.27).
+    """
+
+    def __init__(self, delay_steps: int = 1, min_force: float = 1e-3):
+        if int(delay_steps) < 1:
+            raise ValueError("delay_steps must be >= 1")
+        self.delay_steps = int(delay_steps)
+        self.min_force = float(min_force)
+        self.normal = None
+        self._points = deque(maxlen=self.delay_steps + 1)
+
+    def reset(self, x0, normal0=None) -> None:
+        """Start at the known surface point x0 (Assumption 3.1), optional initial normal."""
+        x0 = np.asarray(x0, float)
+        self._points.clear()
+        self._points.extend([x0.copy()] * (self.delay_steps + 1))
+        self.normal = (
+            None if normal0 is None else np.asarray(normal0, float) / np.linalg.norm(normal0)
+        )
+        self.in_contact = False
+
+    def update(self, x, force):
+        """Push the current point and force; returns (unit normal or None, in_contact)."""
+        f = np.asarray(force, float)
+        mag = float(np.linalg.norm(f))
+        self.in_contact = mag > self.min_force
+        if self.in_contact:
+            self.normal = f / mag  # (3.5)
+        self._points.append(np.asarray(x, float).copy())
+        return self.normal, self.in_contact
+
+    @property
+    def delayed_point(self) -> np.ndarray:
+        """x(t - tau)."""
+        return self._points[0]
+
+    def phi(self, x) -> float:
+        """phi^(x) = n^T (x - x(t - tau)) (5.1)."""
+        if self.normal is None:
+            return 0.0
+        return float(self.normal @ (np.asarray(x, float) - self.delayed_point))
+
+    def joint_gradient(self, J) -> np.ndarray:
+        """J_phi(q) = n^T J(q) (3.5), (1, n); J the position rows of the Jacobian."""
+        return (self.normal @ np.asarray(J, float))[None, :]

@@ -1,0 +1,271 @@
+"""The lifecycle every contactgym env shares: seeding, physics, action checks, safety, rendering.
+
+A task subclasses :class:`ContactEnv` and fills in the hooks (``_build``, ``_apply_action``,
+``_observe``, ``_reward``, ``_task_done``, ``_episode_metrics``, ``controller_context``). The base
+class owns the :class:`~contactgym.sim.World`, validates actions, detects instability, assembles
+the shared ``info`` keys and the end-of-episode ``info["episode_metrics"]``.
+
+Shared ``info`` keys: ``time`` (s), ``in_contact`` (bool), ``contact_force`` (N, normal force of
+the main contact), ``is_success`` (bool), ``unstable`` (bool); at the last step
+``episode_metrics`` (dict of floats/ints/bools, keys per env).
+"""
+
+from __future__ import annotations
+
+import time as _time
+from importlib import import_module
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from ..sim import PhysicsSettings, World
+
+
+def _resolve(path: str):
+    module, _, attr = path.partition(":")
+    return getattr(import_module(module), attr)
+
+
+class ContactEnv(gym.Env):
+    """Base class of the contactgym envs (see the module docstring for the shared contract).
+
+    Class attributes a task sets:
+        physics: default :class:`PhysicsSettings` of the task.
+        baselines: ``{name: "module:factory"}``; ``factory(env, **overrides) -> policy``.
+        max_penetration: penetration (m) beyond which the physics counts as unstable.
+        reset_option_keys: the option keys ``reset`` accepts (others raise ``ValueError``).
+    """
+
+    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 50}
+    physics = PhysicsSettings()
+    baselines: dict = {}
+    max_penetration = 0.01
+    reset_option_keys: frozenset = frozenset()
+    render_size = (320, 240)
+    #: camera for rgb_array: eye, target and up vector in the world frame
+    camera = {"eye": (1.2, -1.2, 1.0), "target": (0.3, 0.0, 0.3), "up": (0.0, 0.0, 1.0)}
+
+    def __new__(cls, *args, **kwargs):
+        obj = super().__new__(cls)
+        obj._init_args = (args, kwargs)  # lets a pickled env be rebuilt with the same arguments
+        return obj
+
+    def __init__(self, render_mode: str | None = None, physics: dict | None = None):
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(
+                f"render_mode must be one of {self.metadata['render_modes']} or "
+                f"None, got {render_mode!r}"
+            )
+        self.render_mode = render_mode
+        settings = self.physics
+        if physics is not None:
+            if not isinstance(physics, dict):
+                raise ValueError(
+                    f"physics must be a dict of PhysicsSettings fields, got {physics!r}"
+                )
+            unknown = set(physics) - set(PhysicsSettings.__dataclass_fields__)
+            if unknown:
+                raise ValueError(
+                    f"unknown physics settings {sorted(unknown)}; valid: "
+                    f"{sorted(PhysicsSettings.__dataclass_fields__)}"
+                )
+            settings = settings.with_(**physics)
+        settings.validate()
+        self.settings = settings
+        self.metadata = dict(self.metadata)
+        self.metadata["render_fps"] = max(1, int(round(1.0 / settings.control_dt)))
+        self.world: World | None = None
+        self._steps = 0
+        self._last_obs = None
+        self._last_render_wall = None
+
+    # ------------------------------------------------------------------ hooks
+    def _build(self, options: dict) -> None:
+        """Load the scene and set the task for this episode (the world was just reset)."""
+        raise NotImplementedError
+
+    def _apply_action(self, action: np.ndarray) -> None:
+        raise NotImplementedError
+
+    def _observe(self) -> dict:
+        raise NotImplementedError
+
+    def _reward(self, obs: dict) -> float:
+        raise NotImplementedError
+
+    def _task_done(self) -> tuple[bool, bool]:
+        """(terminated, truncated) from the task's own rules (unstable is handled here)."""
+        raise NotImplementedError
+
+    def _contact_info(self) -> tuple[bool, float]:
+        """(in_contact, normal force) of the main contact."""
+        return False, 0.0
+
+    def _penetration(self) -> float:
+        return 0.0
+
+    def _is_success(self) -> bool:
+        return False
+
+    def _episode_metrics(self, unstable: bool) -> dict:
+        return {"unstable": bool(unstable), "success": (not unstable) and self._is_success()}
+
+    def _after_step(self, obs: dict) -> None:
+        """Per-step logging for the episode metrics."""
+
+    def controller_context(self) -> dict:
+        """What a baseline may know: robot model(s), control period, action scaling, the task's
+        known quantities. Never the true unknown surface or environment parameters."""
+        raise NotImplementedError
+
+    # -------------------------------------------------------------- lifecycle
+    def _new_world(self) -> World:
+        if self.world is None or self.world.closed:
+            self.world = World(self.settings, gui=self.render_mode == "human")
+        else:
+            self.world.reset()
+        return self.world
+
+    def _check_options(self, options) -> dict:
+        if options is None:
+            return {}
+        if not isinstance(options, dict):
+            raise ValueError(f"reset options must be a dict, got {type(options).__name__}")
+        unknown = set(options) - set(self.reset_option_keys)
+        if unknown:
+            raise ValueError(
+                f"unknown reset options {sorted(unknown)}; valid: {sorted(self.reset_option_keys)}"
+            )
+        return dict(options)
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        options = self._check_options(options)
+        super().reset(seed=seed)
+        self._new_world()
+        self._steps = 0
+        self._build(options)
+        obs = self._observe()
+        if not self._finite(obs):
+            raise RuntimeError("the initial state is not finite; check the reset options")
+        self._last_obs = obs
+        in_contact, force = self._contact_info()
+        info = {
+            "time": self.world.time,
+            "in_contact": in_contact,
+            "contact_force": force,
+            "is_success": False,
+            "unstable": False,
+        }
+        return obs, info
+
+    def _validate_action(self, action) -> np.ndarray:
+        space = self.action_space
+        try:
+            a = np.asarray(action, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise ValueError(f"action must be numeric, got {action!r}") from None
+        if isinstance(space, spaces.Box):
+            if a.shape != space.shape:
+                raise ValueError(f"action has shape {a.shape}, expected {space.shape}")
+            bad = ~np.isfinite(a)
+            if bad.any():
+                raise ValueError(
+                    f"action has non-finite entries (NaN or inf) at indices "
+                    f"{np.flatnonzero(bad).tolist()}: {a.tolist()}"
+                )
+            # documented behaviour: actions outside [low, high] are clipped
+            return np.clip(a, space.low, space.high)
+        return a
+
+    def step(self, action):
+        if self.world is None or self._last_obs is None:
+            raise RuntimeError("call reset() before step()")
+        a = self._validate_action(action)
+        self._apply_action(a)
+        self.world.step()
+        self._steps += 1
+        obs = self._observe()
+        unstable = (not self._finite(obs)) or self._penetration() > self.max_penetration
+        if unstable:
+            obs = self._last_obs  # never leak NaN/inf: hold the last finite observation
+            reward = -100.0
+            terminated, truncated = True, False
+        else:
+            self._after_step(obs)
+            reward = float(self._reward(obs))
+            terminated, truncated = self._task_done()
+            self._last_obs = obs
+        in_contact, force = self._contact_info()
+        info = {
+            "time": self.world.time,
+            "in_contact": bool(in_contact),
+            "contact_force": float(force) if np.isfinite(force) else 0.0,
+            "is_success": bool(not unstable and self._is_success()),
+            "unstable": bool(unstable),
+        }
+        if terminated or truncated:
+            info["episode_metrics"] = self._episode_metrics(unstable)
+        if self.render_mode == "human":
+            self._pace()
+        return obs, reward, terminated, truncated, info
+
+    @staticmethod
+    def _finite(obs) -> bool:
+        if isinstance(obs, dict):
+            return all(np.all(np.isfinite(v)) for v in obs.values())
+        return bool(np.all(np.isfinite(obs)))
+
+    # ----------------------------------------------------------------- render
+    def _pace(self) -> None:
+        now = _time.perf_counter()
+        if self._last_render_wall is not None:
+            wait = self.settings.control_dt - (now - self._last_render_wall)
+            if wait > 0:
+                _time.sleep(wait)
+        self._last_render_wall = _time.perf_counter()
+
+    def render(self):
+        if self.render_mode != "rgb_array":
+            return None
+        if self.world is None:
+            raise RuntimeError("call reset() before render()")
+        c = self.world.client
+        w, h = self.render_size
+        view = c.computeViewMatrix(
+            list(self.camera["eye"]), list(self.camera["target"]), list(self.camera["up"])
+        )
+        proj = c.computeProjectionMatrixFOV(fov=45, aspect=w / h, nearVal=0.01, farVal=10.0)
+        img = c.getCameraImage(w, h, view, proj, renderer=c.ER_TINY_RENDERER)
+        rgba = np.reshape(np.asarray(img[2], dtype=np.uint8), (h, w, 4))
+        return rgba[:, :, :3].copy()
+
+    def close(self):
+        if self.world is not None:
+            self.world.close()
+            self.world = None
+        self._last_obs = None
+
+    # --------------------------------------------------------------- pickling
+    def __getstate__(self):
+        """A pickled env carries its constructor arguments; unpickling builds a fresh env
+        (call ``reset`` on it), which is what vector envs need."""
+        return {"init_args": self._init_args}
+
+    def __setstate__(self, state):
+        args, kwargs = state["init_args"]
+        self._init_args = (args, kwargs)
+        self.__init__(*args, **kwargs)
+
+
+def torque_action_space(n: int) -> spaces.Box:
+    """Joint torques normalised to [-1, 1] (multiplied by the robot's torque limits)."""
+    return spaces.Box(-1.0, 1.0, shape=(n,), dtype=np.float32)
+
+
+def vector_box(n: int, low=-np.inf, high=np.inf) -> spaces.Box:
+    return spaces.Box(low, high, shape=(n,), dtype=np.float64)
+
+
+def resolve_factory(path: str):
+    return _resolve(path)

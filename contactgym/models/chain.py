@@ -1,0 +1,216 @@
+"""Serial kinematic chains from a parameter table: kinematics and rigid-body dynamics in numpy.
+
+One table (:class:`ChainSpec`) is the single source of a robot's geometry and inertia: the URDF
+shipped in ``assets/`` is generated from it (:mod:`contactgym.models.urdf`) and the closed-form
+model below is computed from it, so the simulator and the controllers' model cannot drift apart.
+
+Conventions follow URDF: each joint has an origin (xyz, rpy) in its parent link's frame and an axis
+in its own frame; the child link frame coincides with the joint frame. The dynamics
+
+    H(q) q'' + C(q, q') q' + D q' + g(q) = tau
+
+use the composite expression H = sum_i m_i Jv_i^T Jv_i + Jw_i^T R_i I_i R_i^T Jw_i, the gravity
+vector g = -sum_i Jv_i^T m_i g0, and the Christoffel-symbol C (so H' - 2C is skew-symmetric). The
+partial derivatives of H needed for C are taken by complex-step differentiation, which is exact to
+machine precision (no subtraction error), because every expression here is analytic in q.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+_CS_STEP = 1e-30  # complex-step size: any tiny value works, there is no cancellation
+
+
+@dataclass(frozen=True)
+class LinkSpec:
+    """One joint and the link it moves.
+
+    Attributes:
+        name: link name in the URDF.
+        joint: "revolute", "prismatic" or "fixed".
+        origin_xyz, origin_rpy: joint frame in the parent link frame (m, rad).
+        axis: joint axis in the joint frame (unit vector).
+        mass: link mass (kg).
+        com: centre of mass in the link frame (m).
+        inertia: principal moments (Ixx, Iyy, Izz) about the COM, axes of the link frame (kg m^2).
+        damping: viscous joint damping (N m s/rad or N s/m); PyBullet applies it as -d * qd.
+        visual: ("capsule"|"box"|"sphere"|"cylinder", dims, xyz offset) for rendering only.
+        collision: None, or ("sphere", (radius,), xyz) / ("box", (sx, sy, sz), xyz).
+        limit: (lower, upper) joint limit, used for documentation and IK checks only.
+    """
+
+    name: str
+    joint: str
+    origin_xyz: tuple = (0.0, 0.0, 0.0)
+    origin_rpy: tuple = (0.0, 0.0, 0.0)
+    axis: tuple = (0.0, 0.0, 1.0)
+    mass: float = 0.0
+    com: tuple = (0.0, 0.0, 0.0)
+    inertia: tuple = (0.0, 0.0, 0.0)
+    damping: float = 0.0
+    visual: tuple | None = None
+    collision: tuple | None = None
+    limit: tuple | None = None
+
+
+@dataclass(frozen=True)
+class ChainSpec:
+    """A robot: a fixed base and a list of links, the last one usually the fixed tip."""
+
+    name: str
+    links: tuple
+    gravity: tuple = (0.0, 0.0, -9.81)
+    base_visual: tuple | None = None
+    notes: str = ""
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def movable(self) -> list[int]:
+        return [i for i, link in enumerate(self.links) if link.joint != "fixed"]
+
+    @property
+    def dof(self) -> int:
+        return len(self.movable)
+
+
+def _rot_rpy(rpy):
+    r, p, y = rpy
+    cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
+    return np.array(
+        [
+            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+            [-sp, cp * sr, cp * cr],
+        ]
+    )
+
+
+def _rot_axis(axis, angle):
+    """Rodrigues' formula; complex-safe (uses only sin, cos and products)."""
+    k = np.asarray(axis, dtype=float)
+    kx = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+    return np.eye(3) + np.sin(angle) * kx + (1.0 - np.cos(angle)) * (kx @ kx)
+
+
+class ChainModel:
+    """Kinematics and dynamics of a :class:`ChainSpec` (numpy, complex-step safe).
+
+    Shapes: q, dq are (n,); ``frames(q)`` gives per-link (R (3,3), p (3,)) in the base frame.
+    """
+
+    def __init__(self, spec: ChainSpec):
+        self.spec = spec
+        self.n = spec.dof
+        self._movable = spec.movable
+        self._origin_R = [_rot_rpy(link.origin_rpy) for link in spec.links]
+        self._origin_p = [np.asarray(link.origin_xyz, float) for link in spec.links]
+        self._axis = [np.asarray(link.axis, float) for link in spec.links]
+        self.g0 = np.asarray(spec.gravity, float)
+        self.D = np.diag([spec.links[i].damping for i in self._movable])
+        self._massive = [i for i, link in enumerate(spec.links) if link.mass > 0.0]
+
+    # ----------------------------------------------------------------- kinematics
+    def frames(self, q):
+        """Link frames (R, p) in the base frame for every link, and the joint index of each."""
+        R = np.eye(3, dtype=np.result_type(q, float))
+        p = np.zeros(3, dtype=R.dtype)
+        out = []
+        k = 0
+        for i, link in enumerate(self.spec.links):
+            p = p + R @ self._origin_p[i]
+            R = R @ self._origin_R[i]
+            if link.joint == "revolute":
+                R = R @ _rot_axis(self._axis[i], q[k])
+                k += 1
+            elif link.joint == "prismatic":
+                p = p + R @ (self._axis[i] * q[k])
+                k += 1
+            out.append((R, p))
+        return out
+
+    def _joint_axes(self, frames):
+        """World axis and origin of each movable joint (from the child link frames)."""
+        axes, origins = [], []
+        for i in self._movable:
+            R, p = frames[i]
+            axes.append(R @ self._axis[i])
+            origins.append(p)
+        return axes, origins
+
+    def point_jacobian(self, q, link: int, point_local=(0.0, 0.0, 0.0), frames=None):
+        """Geometric Jacobian (6, n) of a point fixed in ``link``: rows [v; w] in the base frame."""
+        frames = self.frames(q) if frames is None else frames
+        R, p = frames[link]
+        x = p + R @ np.asarray(point_local, float)
+        axes, origins = self._joint_axes(frames)
+        J = np.zeros((6, self.n), dtype=x.dtype)
+        for col, i in enumerate(self._movable):
+            if i > link:
+                break
+            z = axes[col]
+            if self.spec.links[i].joint == "revolute":
+                J[:3, col] = np.cross(z, x - origins[col])
+                J[3:, col] = z
+            else:
+                J[:3, col] = z
+        return J
+
+    def tip_position(self, q):
+        """Origin of the last link (the tip) in the base frame, (3,)."""
+        return self.frames(q)[-1][1]
+
+    # ------------------------------------------------------------------- dynamics
+    def mass_matrix(self, q):
+        """H(q), (n, n)."""
+        frames = self.frames(q)
+        H = np.zeros((self.n, self.n), dtype=frames[0][0].dtype)
+        for i in self._massive:
+            link = self.spec.links[i]
+            R = frames[i][0]
+            J = self.point_jacobian(q, i, link.com, frames)
+            Jv, Jw = J[:3], J[3:]
+            inertia_world = R @ np.diag(link.inertia) @ R.T
+            H = H + link.mass * (Jv.T @ Jv) + Jw.T @ inertia_world @ Jw
+        return H
+
+    def gravity(self, q):
+        """g(q), (n,): the joint torque that holds the arm still against gravity."""
+        frames = self.frames(q)
+        g = np.zeros(self.n, dtype=frames[0][0].dtype)
+        for i in self._massive:
+            link = self.spec.links[i]
+            Jv = self.point_jacobian(q, i, link.com, frames)[:3]
+            g = g - link.mass * (Jv.T @ self.g0)
+        return g
+
+    def mass_matrix_derivatives(self, q):
+        """dH/dq_k for every k, (n, n, n) with [k] = dH/dq_k, by complex step."""
+        q = np.asarray(q, float)
+        out = np.empty((self.n, self.n, self.n))
+        for k in range(self.n):
+            qc = q.astype(complex)
+            qc[k] += 1j * _CS_STEP
+            out[k] = self.mass_matrix(qc).imag / _CS_STEP
+        return out
+
+    def coriolis_matrix(self, q, dq):
+        """Christoffel-symbol C(q, dq), (n, n): C_ij = sum_k c_ijk dq_k."""
+        dH = self.mass_matrix_derivatives(q)  # dH[k, i, j] = dH_ij/dq_k
+        dq = np.asarray(dq, float)
+        # c_ijk = 1/2 (dH_ij/dq_k + dH_ik/dq_j - dH_jk/dq_i)
+        term1 = np.einsum("kij,k->ij", dH, dq)
+        term2 = np.einsum("jik,k->ij", dH, dq)
+        term3 = np.einsum("ijk,k->ij", dH, dq)
+        return 0.5 * (term1 + term2 - term3)
+
+    def inverse_dynamics(self, q, dq, ddq):
+        """H ddq + C dq + D dq + g, (n,)."""
+        return (
+            self.mass_matrix(q) @ ddq
+            + self.coriolis_matrix(q, dq) @ dq
+            + self.D @ np.asarray(dq, float)
+            + self.gravity(q)
+        )

@@ -1,0 +1,51 @@
+"""Time scalings and the papers' force profiles; each returns value, first and second derivative."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def quintic(t, t0: float = 0.0, tf: float = 1.0):
+    """s(u) = 10u^3 - 15u^4 + 6u^5, u = (t - t0)/(tf - t0), held at 0 before and 1 after
+    (thesis 5.7). Returns (s, ds/dt, d2s/dt2)."""
+    T = tf - t0
+    if T <= 0:
+        raise ValueError("quintic needs tf > t0")
+    u = np.clip((t - t0) / T, 0.0, 1.0)
+    s = u**3 * (10 - 15 * u + 6 * u**2)
+    ds = 30 * u**2 * (1 - u) ** 2 / T
+    dds = 60 * u * (1 - u) * (1 - 2 * u) / T**2
+    return s, ds, dds
+
+
+def quintic_segment(t, t0, tf, start, end):
+    """Quintic interpolation between two points (arrays); returns (p, dp, ddp)."""
+    start, end = np.asarray(start, float), np.asarray(end, float)
+    s, ds, dds = quintic(t, t0, tf)
+    d = end - start
+    return start + s * d, ds * d, dds * d
+
+
+def sine_force(t, mean: float, amplitude: float, omega: float, t_end: float | None = None):
+    """lambda_d = mean + amplitude sin(omega t), held at ``mean`` after ``t_end``.
+
+    Thesis 5.3 (30 + 10 sin 0.75t), 5.11 (50 + 15 sin(2 pi t/t_f)), 5.19 (2 + sin t).
+    Returns (lambda_d, d lambda_d/dt).
+    """
+    if t_end is not None and t > t_end:
+        return mean, 0.0
+    return mean + amplitude * np.sin(omega * t), amplitude * omega * np.cos(omega * t)
+
+
+def cooperative_force(t):
+    """Desired squeeze force of paper 000 (spec 000.3, interval 4 corrected): (f_d, df_d/dt)."""
+    if t < 10.0:
+        return 0.0, 0.0
+    if t < 20.0:
+        return 1.5 * (t - 10.0), 1.5
+    if t <= 60.0:
+        w = 6 * np.pi / 80.0
+        return 15.0 + 5.0 * np.sin(w * (t - 20.0)), 5.0 * w * np.cos(w * (t - 20.0))
+    if t <= 70.0:
+        return 15.0 - 1.5 * (t - 60.0), -1.5
+    return 0.0, 0.0

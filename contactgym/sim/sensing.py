@@ -1,0 +1,127 @@
+"""Contact sensing: the force a robot link feels from a body, a wrist F/T sensor, sensor noise."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass
+class ContactReading:
+    """What the contact sensor reports, all in the world frame.
+
+    force: total contact force on the robot link (normal plus friction), (3,).
+    normal_force: sum of the normal forces (>= 0), the Lagrange multiplier lambda.
+    normal: unit normal pointing from the body to the robot (0 when not in contact), (3,).
+    point: normal-force-weighted contact point, (3,).
+    n_points: number of contact points; penetration: deepest penetration (m, >= 0).
+    """
+
+    force: np.ndarray
+    normal_force: float
+    normal: np.ndarray
+    point: np.ndarray
+    n_points: int
+    penetration: float
+
+    @property
+    def in_contact(self) -> bool:
+        return self.n_points > 0 and self.normal_force > 0.0
+
+
+_NO_CONTACT = (np.zeros(3), 0.0, np.zeros(3), np.zeros(3), 0, 0.0)
+
+
+class ContactSensor:
+    """Sum over ``getContactPoints(robot link, body)`` of normal and friction forces.
+
+    PyBullet's ``contactNormalOnB`` points from B to A; with A = the robot it is the direction of
+    the normal force on the robot. Lateral friction forces are reported along
+    ``lateralFrictionDir1/2`` as the force on A (checked by a sliding test).
+    """
+
+    def __init__(self, world, robot_body: int, link: int, other_body: int | None = None):
+        self.client = world.client
+        self.robot_body = robot_body
+        self.link = link
+        self.other_body = other_body
+
+    def read(self) -> ContactReading:
+        kwargs = {"bodyA": self.robot_body, "linkIndexA": self.link}
+        if self.other_body is not None:
+            kwargs["bodyB"] = self.other_body
+        points = self.client.getContactPoints(**kwargs)
+        if not points:
+            return ContactReading(
+                *(np.copy(v) if isinstance(v, np.ndarray) else v for v in _NO_CONTACT)
+            )
+        force = np.zeros(3)
+        normal_sum = np.zeros(3)
+        point = np.zeros(3)
+        fn_total = 0.0
+        depth = 0.0
+        for c in points:
+            n = np.asarray(c[7])
+            fn = c[9]
+            force += fn * n + c[10] * np.asarray(c[11]) + c[12] * np.asarray(c[13])
+            normal_sum += fn * n
+            point += fn * np.asarray(c[6])
+            fn_total += fn
+            depth = max(depth, -c[8])
+        norm = np.linalg.norm(normal_sum)
+        normal = normal_sum / norm if norm > 0 else np.asarray(points[0][7], float)
+        point = point / fn_total if fn_total > 0 else np.asarray(points[0][6], float)
+        return ContactReading(
+            force, float(max(fn_total, 0.0)), normal, point, len(points), float(depth)
+        )
+
+
+class WristSensor:
+    """Six-axis F/T at the fixed joint of a link: the force the parent exerts on the child
+    (PyBullet reports it in the child link frame); returned in the world frame, (6,)."""
+
+    def __init__(self, robot, link: int | None = None):
+        self.robot = robot
+        self.link = robot.tip_link if link is None else link
+        robot.client.enableJointForceTorqueSensor(robot.body, self.link, True)
+
+    def read(self) -> np.ndarray:
+        c = self.robot.client
+        wrench = np.asarray(c.getJointState(self.robot.body, self.link)[2], float)
+        _, quat = self.robot.link_pose(self.link)
+        R = np.asarray(c.getMatrixFromQuaternion(quat)).reshape(3, 3)
+        return np.concatenate([R @ wrench[:3], R @ wrench[3:]])
+
+
+@dataclass(frozen=True)
+class ForceNoise:
+    """Sensor noise: per-step Gaussian (std ``sigma`` N) plus a bias drawn once per episode
+    (std ``bias_std`` N per axis) or fixed (``bias``). Draws use the env's ``np_random``."""
+
+    sigma: float = 0.0
+    bias_std: float = 0.0
+    bias: tuple | None = None
+
+    def __post_init__(self):
+        for name in ("sigma", "bias_std"):
+            v = getattr(self, name)
+            if not (np.isfinite(v) and v >= 0):
+                raise ValueError(f"ForceNoise.{name} must be a finite number >= 0, got {v!r}")
+
+    @property
+    def active(self) -> bool:
+        return self.sigma > 0 or self.bias_std > 0 or self.bias is not None
+
+    def draw_bias(self, rng: np.random.Generator, dim: int = 3) -> np.ndarray:
+        if self.bias is not None:
+            return np.asarray(self.bias, float).reshape(dim)
+        if self.bias_std > 0:
+            return rng.normal(0.0, self.bias_std, dim)
+        return np.zeros(dim)
+
+    def apply(self, force, bias, rng: np.random.Generator) -> np.ndarray:
+        force = np.asarray(force, float) + bias
+        if self.sigma > 0:
+            force = force + rng.normal(0.0, self.sigma, force.shape)
+        return force

@@ -1,0 +1,161 @@
+"""World: owns one PyBullet client, the clock and the physics settings of an env."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field, replace
+
+import numpy as np
+import pybullet
+from pybullet_utils.bullet_client import BulletClient
+
+
+@dataclass(frozen=True)
+class PhysicsSettings:
+    """Everything that defines an env's physics, in one place (stated in each env's docstring).
+
+    Attributes:
+        dt: physics time step (s). The control period is ``dt * steps_per_control``.
+        steps_per_control: physics steps per env step; torques are re-sent before each one.
+        solver_iterations: constraint-solver iterations (10 is as accurate as 50 for the rigid
+            contacts here, see spec/pybullet_notes.md).
+        gravity: world gravity vector (m/s^2).
+        contact_erp, global_cfm: global contact error-reduction and constraint-force mixing;
+            ``None`` keeps Bullet's defaults (rigid contact). The compliant-contact route of the
+            notes sets ``global_cfm = 1/B`` and ``contact_erp = K dt / B``.
+        contact_slop: Bullet's allowed penetration (m).
+        restitution: default 0 (restitution is unreliable for impact studies).
+        extra: any further ``setPhysicsEngineParameter`` keywords.
+    """
+
+    dt: float = 1e-3
+    steps_per_control: int = 1
+    solver_iterations: int = 10
+    gravity: tuple = (0.0, 0.0, -9.81)
+    contact_erp: float | None = None
+    global_cfm: float | None = None
+    contact_slop: float = 1e-5
+    restitution: float = 0.0
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def control_dt(self) -> float:
+        return self.dt * self.steps_per_control
+
+    def with_(self, **changes) -> PhysicsSettings:
+        return replace(self, **changes)
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+    def validate(self) -> None:
+        if not (np.isfinite(self.dt) and self.dt > 0):
+            raise ValueError(f"physics dt must be positive, got {self.dt!r}")
+        if int(self.steps_per_control) != self.steps_per_control or self.steps_per_control < 1:
+            raise ValueError(
+                f"steps_per_control must be a positive integer, got {self.steps_per_control!r}"
+            )
+        if int(self.solver_iterations) < 1:
+            raise ValueError("solver_iterations must be >= 1")
+
+
+class World:
+    """One PyBullet client (never the global one), its clock and its bodies.
+
+    ``gui=True`` opens the debug visualiser (render_mode "human"); otherwise DIRECT mode.
+    Callbacks registered with :meth:`add_pre_step` run before every ``stepSimulation`` (the robots
+    re-send their torques there).
+    """
+
+    def __init__(self, settings: PhysicsSettings, gui: bool = False):
+        settings.validate()
+        self.settings = settings
+        self.gui = gui
+        self.client = BulletClient(connection_mode=pybullet.GUI if gui else pybullet.DIRECT)
+        self._pre_step = []
+        self.time = 0.0
+        self.physics_steps = 0
+        self._closed = False
+        self.configure()
+
+    @property
+    def dt(self) -> float:
+        return self.settings.dt
+
+    def configure(self) -> None:
+        """(Re)apply the physics settings to the client."""
+        s = self.settings
+        c = self.client
+        c.setGravity(*s.gravity)
+        params = dict(
+            fixedTimeStep=s.dt,
+            numSubSteps=0,
+            numSolverIterations=int(s.solver_iterations),
+            deterministicOverlappingPairs=1,
+        )
+        if s.contact_erp is not None:
+            params["contactERP"] = float(s.contact_erp)
+        if s.global_cfm is not None:
+            params["globalCFM"] = float(s.global_cfm)
+        params.update(s.extra)
+        c.setPhysicsEngineParameter(**params)
+        if self.gui:
+            c.configureDebugVisualizer(pybullet.COV_ENABLE_GUI, 0)
+
+    def reset(self) -> None:
+        """Remove every body and restart the clock (bodies are then re-loaded by the env)."""
+        self.client.resetSimulation()
+        self._pre_step.clear()
+        self.time = 0.0
+        self.physics_steps = 0
+        self.configure()
+
+    def add_pre_step(self, fn) -> None:
+        self._pre_step.append(fn)
+
+    def load_urdf(self, path: str, base_xyz=(0, 0, 0), base_yaw: float = 0.0) -> int:
+        quat = self.client.getQuaternionFromEuler([0.0, 0.0, base_yaw])
+        return self.client.loadURDF(
+            path,
+            basePosition=list(base_xyz),
+            baseOrientation=quat,
+            useFixedBase=True,
+            flags=pybullet.URDF_USE_INERTIA_FROM_FILE,
+        )
+
+    def step(self, n: int | None = None) -> None:
+        """Advance ``n`` physics steps (default: one control period)."""
+        n = self.settings.steps_per_control if n is None else n
+        step = self.client.stepSimulation
+        for _ in range(n):
+            for fn in self._pre_step:
+                fn()
+            step()
+        self.physics_steps += n
+        self.time = self.physics_steps * self.settings.dt
+
+    def save(self) -> tuple[int, float, int]:
+        """An in-memory snapshot (restored bitwise with :meth:`restore`)."""
+        return self.client.saveState(), self.time, self.physics_steps
+
+    def restore(self, snapshot) -> None:
+        state_id, self.time, self.physics_steps = snapshot
+        self.client.restoreState(stateId=state_id)
+
+    def close(self) -> None:
+        """Disconnect; safe to call more than once."""
+        if not self._closed:
+            self._closed = True
+            try:
+                self.client.disconnect()
+            except pybullet.error:
+                pass
+
+    @property
+    def closed(self) -> bool:
+        return self._closed
+
+    def __del__(self):
+        try:
+            self.close()
+        except Exception:
+            pass

@@ -1,0 +1,1 @@
+"""Action re-parametrisations: controller gains and impedance switching as RL actions."""
