@@ -1,0 +1,1 @@
+"""Scripts: the baseline evaluation (the main job) and stable-baselines3 training."""

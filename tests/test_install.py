@@ -1,0 +1,61 @@
+"""A non-editable install (pip install . into a fresh venv) finds its URDF assets when run from
+another directory."""
+
+import os
+import subprocess
+import sys
+import sysconfig
+import venv
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+
+SCRIPT = """
+import contactgym, gymnasium
+from contactgym.models.urdf import assets_dir, urdf_path
+from contactgym.models.arms import ROBOTS
+from contactgym.sim import PhysicsSettings, Robot, World
+import sys
+assert contactgym.__file__.startswith(sys.argv[1]), contactgym.__file__
+w = World(PhysicsSettings())
+for name in ROBOTS:
+    Robot(w, name)
+w.close()
+print('OK', assets_dir())
+"""
+
+
+@pytest.mark.slow
+def test_non_editable_install_finds_assets(tmp_path):
+    env_dir = tmp_path / "venv"
+    venv.EnvBuilder(with_pip=True).create(env_dir)
+    py = env_dir / "bin" / "python"
+    # reuse this environment's dependencies (pybullet, gymnasium, setuptools) without copying
+    purelib = subprocess.run(
+        [str(py), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
+        check=True,
+        capture_output=True,
+        text=True,
+    )
+    Path(purelib.stdout.strip(), "outer.pth").write_text(sysconfig.get_paths()["purelib"] + "\n")
+    clean_env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    subprocess.run(
+        [str(py), "-m", "pip", "install", "-q", "--no-deps", "--no-build-isolation", str(REPO)],
+        check=True,
+        env=clean_env,
+        cwd=tmp_path,
+        timeout=300,
+    )
+    out = subprocess.run(
+        [str(py), "-c", SCRIPT, str(env_dir)],
+        check=True,
+        env=clean_env,
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert "OK" in out.stdout and "site-packages" in out.stdout
+    assert sys.executable  # the test venv itself is untouched

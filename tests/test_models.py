@@ -1,0 +1,129 @@
+"""Oracle tests: each closed-form model against PyBullet for the shipped URDF, and the thesis's
+printed values (spec section 1)."""
+
+import numpy as np
+import pytest
+
+from contactgym.models import arms
+from contactgym.models.arms import ROBOTS, PlanarA465Model, motor_terms
+from contactgym.models.urdf import assets_dir, chain_to_urdf
+from contactgym.sim import PhysicsSettings, Robot, World
+
+
+def _random_state(model, rng):
+    if model.spec.name in ("drillbot", "slider"):
+        return rng.uniform(-0.3, 0.3, model.n), rng.uniform(-2, 2, model.n)
+    return rng.uniform(-np.pi, np.pi, model.n), rng.uniform(-2, 2, model.n)
+
+
+def _rel(a, b):
+    return np.linalg.norm(a - b) / max(np.linalg.norm(b), 1.0)
+
+
+@pytest.mark.parametrize("name", sorted(ROBOTS))
+def test_model_matches_pybullet(name, rng):
+    """H, g, C(q, dq) dq, the task Jacobian and FK agree with PyBullet at 50 random states."""
+    spec_fn, model_fn = ROBOTS[name]
+    model = model_fn()
+    world = World(PhysicsSettings(gravity=spec_fn().gravity))
+    robot = Robot(world, name)
+    try:
+        assert robot.n == model.n
+        np.testing.assert_allclose(robot.damping, np.diag(model.D))
+        for _ in range(50):
+            q, dq = _random_state(model, rng)
+            assert _rel(model.mass_matrix(q), robot.mass_matrix(q)) < 1e-8
+            assert _rel(model.gravity(q), robot.gravity(q)) < 1e-8
+            assert _rel(model.coriolis_matrix(q, dq) @ dq, robot.coriolis(q, dq)) < 1e-8
+            Jg = robot.jacobian(q)
+            J_pb = np.vstack([Jg[:2], Jg[5:6]]) if model.task == "planar" else Jg[:3]
+            J = model.jacobian(q)
+            assert _rel(J, J_pb[: J.shape[0]] if J.shape[0] > 1 else Jg[:1]) < 1e-8
+            robot.reset_state(q)
+            assert np.linalg.norm(robot.link_pose()[0] - model.tip_position(q)) < 1e-6
+            # inverse dynamics, including the URDF joint damping PyBullet leaves out
+            ddq = rng.uniform(-3, 3, model.n)
+            assert (
+                _rel(model.inverse_dynamics(q, dq, ddq), robot.inverse_dynamics(q, dq, ddq)) < 1e-8
+            )
+    finally:
+        world.close()
+
+
+def test_planar_closed_form_matches_table_model(rng):
+    closed = PlanarA465Model()
+    table = arms.ArmModel(arms.planar_a465_spec(), task="planar")
+    for _ in range(50):
+        q, dq = rng.uniform(-np.pi, np.pi, 3), rng.uniform(-2, 2, 3)
+        np.testing.assert_allclose(closed.mass_matrix(q), table.mass_matrix(q), atol=1e-12)
+        np.testing.assert_allclose(
+            closed.coriolis_matrix(q, dq), table.coriolis_matrix(q, dq), atol=1e-12
+        )
+        np.testing.assert_allclose(closed.gravity(q), table.gravity(q), atol=1e-12)
+        np.testing.assert_allclose(closed.jacobian(q), table.jacobian(q), atol=1e-12)
+        np.testing.assert_allclose(closed.fk(q), table.fk(q), atol=1e-12)
+
+
+def test_thesis_oracles():
+    """Spec 1.1-1.3 printed values (corrected parameters)."""
+    m = PlanarA465Model()
+    np.testing.assert_allclose(
+        m.mass_matrix(np.zeros(3)),
+        [[6.51804, 2.28728, 0.23250], [2.28728, 1.38176, 0.20940], [0.23250, 0.20940, 0.18490]],
+        atol=1e-5,
+    )
+    q = np.deg2rad([30, -60, 45])
+    np.testing.assert_allclose(
+        m.mass_matrix(q),
+        [[5.61969, 1.83093, 0.22454], [1.83093, 1.36741, 0.20222], [0.22454, 0.20222, 0.18490]],
+        atol=1e-5,
+    )
+    np.testing.assert_allclose(m.gravity(q), [106.62179, 23.38083, 0.66330], atol=1e-5)
+    q0 = m.ik([0.482, 0.154, np.deg2rad(-30)])
+    np.testing.assert_allclose(np.rad2deg(q0), [73.229, -94.499, -8.731], atol=1e-3)
+    assert np.linalg.det(m.jacobian(q0)) == pytest.approx(-0.11514, abs=1e-5)
+    assert m.p[1] == pytest.approx(1.33276, abs=1e-5)  # corrected p2
+    assert m.p[4] == pytest.approx(0.02310, abs=1e-5)  # corrected p5
+    inertia, damping, volts = motor_terms()
+    np.testing.assert_allclose(inertia, [0.903, 0.903, 0.049], atol=1e-6)
+    np.testing.assert_allclose(damping, [321.018, 321.018, 233.404], atol=1e-3)
+    mm = PlanarA465Model(motors=True)
+    np.testing.assert_allclose(mm.p[[0, 1, 2]], [5.561, 2.23576, 0.2339], atol=1e-4)
+    np.testing.assert_allclose(mm.p[[8, 9, 10]], [323.618, 323.518, 234.904], atol=1e-3)
+    eig = np.linalg.eigvalsh(m.mass_matrix(np.deg2rad([0, 90, 0])))
+    assert 0.1389 - 1e-3 <= eig.min() and eig.max() <= 7.4007 + 1e-3
+
+
+@pytest.mark.parametrize("name", sorted(ROBOTS))
+def test_skew_symmetry_and_ik(name, rng):
+    """Property 2.2: dH/dt - 2C is skew-symmetric; closed-form IK inverts FK."""
+    model = ROBOTS[name][1]()
+    for _ in range(10):
+        q, dq = _random_state(model, rng)
+        dH = np.einsum("kij,k->ij", model.chain.mass_matrix_derivatives(q), dq)
+        N = dH - 2 * model.coriolis_matrix(q, dq)
+        np.testing.assert_allclose(N + N.T, 0.0, atol=1e-9)
+    for _ in range(10):
+        q = _random_state(model, rng)[0]
+        if model.spec.name in ("drillbot", "slider"):
+            np.testing.assert_allclose(model.ik(model.fk(q)), q, atol=1e-12)
+            continue
+        x = model.fk(q)
+        q_back = model.ik(x)
+        np.testing.assert_allclose(model.fk(q_back), x, atol=1e-9)
+
+
+def test_jacobian_dot_matches_finite_difference(rng):
+    model = ROBOTS["a465_spatial"][1]()
+    q, u = rng.normal(size=3), rng.normal(size=3)
+    h = 1e-6
+    fd = (model.jacobian(q + h * u) - model.jacobian(q - h * u)) / (2 * h)
+    np.testing.assert_allclose(model.jacobian_dot(q, u), fd, atol=1e-7)
+
+
+def test_shipped_urdfs_are_generated_from_the_tables():
+    for name, (spec_fn, _) in ROBOTS.items():
+        shipped = (assets_dir() / f"{name}.urdf").read_text()
+        assert shipped == chain_to_urdf(spec_fn()), (
+            f"assets/{name}.urdf is stale: run python -m contactgym.models.urdf"
+        )
