@@ -1,20 +1,265 @@
-"""The baseline evaluation (the main job). Until every env has landed it lists the registered
-envs and their baselines, and runs each env's evaluation cases that exist."""
+"""The baseline evaluation (the main job): every (env, scenario, baseline) on the papers' scenarios.
+
+    python -m baselines.evaluate [--env ID ...] [--baseline NAME ...] [--scenario NAME ...]
+                                 [--seeds N] [--quick | --full] [--out DIR] [--no-plots]
+
+Each env module publishes ``evaluation_cases(quick)``: the scenarios, baselines, seeds and the
+paper's reported figures. For every case and seed this script runs one episode with the analytic
+baseline, records ``info["episode_metrics"]``, and writes
+
+- ``DIR/results.json``: a list of ``{"env", "scenario", "baseline", "seed", "metrics", "paper",
+  "wall_s"}`` records (non-finite numbers are written as the strings "inf", "-inf", "nan");
+- ``DIR/results.md``: our figures next to the papers' (mean and spread over seeds);
+- PNG plots that reproduce the papers' figures (from ``contactgym.reports``).
+
+The default is the quick set (a few minutes on a 2-core laptop); ``--full`` runs the complete
+reproductions. Runs are seeded: a second run with the same seeds gives the same numbers.
+"""
 
 from __future__ import annotations
 
 import argparse
+import json
+import math
+import sys
+import time
+from collections import defaultdict
+from importlib import import_module
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
 
 import contactgym
+from contactgym.registration import ENTRY_POINTS
+
+#: env id -> module with ``plot(runs, out_dir)`` (the paper-figure reproductions)
+REPORTS = {
+    "contactgym/SurfaceTracking-v0": "contactgym.reports.surface",
+    "contactgym/Teleoperation-v0": "contactgym.reports.teleoperation",
+    "contactgym/CooperativeGrasp-v0": "contactgym.reports.cooperative",
+    "contactgym/Impact-v0": "contactgym.reports.impact",
+    "contactgym/ArmImpact-v0": "contactgym.reports.impact",
+    "contactgym/CartesianRegulation-v0": "contactgym.reports.cartesian",
+}
+
+
+def env_module(env_id: str):
+    return import_module(ENTRY_POINTS[env_id].partition(":")[0])
+
+
+def cases_for(env_id: str, quick: bool) -> list[dict]:
+    module = env_module(env_id)
+    if not hasattr(module, "evaluation_cases"):
+        return []
+    return list(module.evaluation_cases(quick=quick))
+
+
+def run_episode(env_id: str, case: dict, seed: int):
+    """One seeded episode of a case's baseline; returns (metrics, episode_log, wall seconds)."""
+    start = time.perf_counter()
+    env = gym.make(env_id, **case.get("env_kwargs", {}))
+    try:
+        obs, _ = env.reset(seed=seed, options=case.get("reset_options") or None)
+        policy = contactgym.make_baseline(env, case["baseline"], **case.get("gains", {}))
+        policy.reset(seed=seed)
+        while True:
+            obs, _, terminated, truncated, info = env.step(policy(obs))
+            if terminated or truncated:
+                break
+        log = getattr(env.unwrapped, "episode_log", None)
+        log = {k: np.array(v) for k, v in log.items()} if log else {}
+        return info.get("episode_metrics", {}), log, time.perf_counter() - start
+    finally:
+        env.close()
+
+
+def jsonable(value):
+    if isinstance(value, dict):
+        return {k: jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [jsonable(v) for v in value]
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, (int, np.integer)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        v = float(value)
+        return v if math.isfinite(v) else str(v)
+    if isinstance(value, np.ndarray):
+        return jsonable(value.tolist())
+    return value
+
+
+def _fmt(v) -> str:
+    if isinstance(v, (bool, np.bool_)):
+        return "yes" if v else "no"
+    if isinstance(v, (int, np.integer)):
+        return str(int(v))
+    if isinstance(v, (float, np.floating)):
+        v = float(v)
+        if not math.isfinite(v):
+            return str(v)
+        return f"{v:.4g}"
+    return str(v)
+
+
+def _summary(values: list):
+    """Mean (and spread) of one metric over seeds, as text."""
+    if all(isinstance(v, (bool, np.bool_)) for v in values):
+        return (
+            f"{sum(bool(v) for v in values)}/{len(values)}" if len(values) > 1 else _fmt(values[0])
+        )
+    nums = [float(v) for v in values if isinstance(v, (int, float, np.integer, np.floating))]
+    if len(nums) != len(values):
+        return ", ".join(_fmt(v) for v in values)
+    if len(nums) == 1:
+        return _fmt(nums[0])
+    arr = np.array(nums)
+    if not np.all(np.isfinite(arr)):
+        return f"{_fmt(float(np.median(arr)))} (median)"
+    return f"{_fmt(arr.mean())} ± {_fmt(arr.std())}"
+
+
+def markdown_table(records: list[dict]) -> str:
+    """Per env: one row per (scenario, baseline), each metric as ours [paper]."""
+    groups = defaultdict(list)
+    for r in records:
+        groups[(r["env"], r["scenario"], r["baseline"])].append(r)
+    out = []
+    for env_id in dict.fromkeys(r["env"] for r in records):
+        out.append(f"\n### {env_id}\n")
+        out.append("| scenario | baseline | seeds | metric | ours | paper |")
+        out.append("|---|---|---|---|---|---|")
+        for (eid, scenario, baseline), rs in groups.items():
+            if eid != env_id:
+                continue
+            keys = list(dict.fromkeys(k for r in rs for k in r["metrics"]))
+            paper = rs[0].get("paper") or {}
+            keys += [k for k in paper if k not in keys]
+            for i, k in enumerate(keys):
+                ours = [r["metrics"][k] for r in rs if k in r["metrics"]]
+                out.append(
+                    f"| {scenario if i == 0 else ''} | {baseline if i == 0 else ''} | "
+                    f"{len(rs) if i == 0 else ''} | {k} | {_summary(ours) if ours else '—'} | "
+                    f"{_fmt(paper[k]) if k in paper else ''} |"
+                )
+    return "\n".join(out) + "\n"
+
+
+def make_plots(env_id: str, runs: list, out_dir: Path) -> list[str]:
+    name = REPORTS.get(env_id)
+    if name is None:
+        return []
+    try:
+        module = import_module(name)
+    except ModuleNotFoundError:
+        return []
+    import matplotlib
+
+    matplotlib.use("Agg")
+    return [str(p) for p in module.plot(runs, str(out_dir))]
+
+
+def parse_args(argv):
+    p = argparse.ArgumentParser(
+        description="Evaluate the analytic baselines on the papers' "
+        "scenarios and print our figures next to the papers'."
+    )
+    p.add_argument("--env", nargs="+", default=None, help="env ids (default: all registered)")
+    p.add_argument("--baseline", nargs="+", default=None, help="only these baselines")
+    p.add_argument("--scenario", nargs="+", default=None, help="only these scenarios")
+    p.add_argument(
+        "--seeds",
+        type=int,
+        default=None,
+        help="seeds 0..N-1 for every case (default: each case's own seeds)",
+    )
+    mode = p.add_mutually_exclusive_group()
+    mode.add_argument(
+        "--quick",
+        dest="quick",
+        action="store_true",
+        default=True,
+        help="the quick set (default; a few minutes)",
+    )
+    mode.add_argument(
+        "--full", dest="quick", action="store_false", help="the complete reproductions (longer)"
+    )
+    p.add_argument("--out", default="results", help="output folder (default: results/)")
+    p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    args = p.parse_args(argv)
+    known = contactgym.env_ids()
+    for env_id in args.env or []:
+        if env_id not in known:
+            p.error(f"unknown env {env_id!r}; registered: {known}")
+    if args.seeds is not None and args.seeds < 1:
+        p.error("--seeds must be >= 1")
+    return args
+
+
+def plan(args) -> list[tuple[str, dict, int]]:
+    jobs = []
+    for env_id in args.env or contactgym.env_ids():
+        for case in cases_for(env_id, args.quick):
+            if args.baseline and case["baseline"] not in args.baseline:
+                continue
+            if args.scenario and case["scenario"] not in args.scenario:
+                continue
+            seeds = range(args.seeds) if args.seeds else case.get("seeds", [0])
+            jobs.extend((env_id, case, int(s)) for s in seeds)
+    return jobs
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.parse_args(argv)
-    ids = contactgym.env_ids()
-    print(f"contactgym {contactgym.__version__}: {len(ids)} registered envs")
-    for env_id in ids:
-        print(f"  {env_id}: baselines {contactgym.list_baselines(env_id)}")
+    args = parse_args(argv)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    jobs = plan(args)
+    if not jobs:
+        print("nothing to run: no evaluation case matches the selection", file=sys.stderr)
+        return 1
+    try:
+        from tqdm import tqdm
+    except ImportError:  # the progress bar is optional
+
+        def tqdm(x, **_):
+            return x
+
+    records, runs = [], defaultdict(list)
+    bar = tqdm(jobs, desc="evaluate", unit="episode", file=sys.stderr)
+    for env_id, case, seed in bar:
+        if hasattr(bar, "set_postfix_str"):
+            bar.set_postfix_str(f"{env_id.split('/')[-1]} {case['scenario']} {case['baseline']}")
+        metrics, log, wall = run_episode(env_id, case, seed)
+        records.append(
+            {
+                "env": env_id,
+                "scenario": case["scenario"],
+                "baseline": case["baseline"],
+                "seed": seed,
+                "metrics": metrics,
+                "paper": case.get("paper", {}),
+                "wall_s": wall,
+            }
+        )
+        runs[env_id].append((case, seed, metrics, log))
+    (out / "results.json").write_text(json.dumps(jsonable(records), indent=1))
+    table = markdown_table(records)
+    plots = []
+    if not args.no_plots:
+        for env_id, env_runs in runs.items():
+            plots += make_plots(env_id, env_runs, out)
+    header = (
+        f"# contactgym baseline evaluation ({'quick' if args.quick else 'full'} set)\n\n"
+        "Our figures (mean ± std over seeds) next to the papers' reported figures. "
+        f"Produced by `python -m baselines.evaluate{'' if args.quick else ' --full'}`.\n"
+    )
+    (out / "results.md").write_text(
+        header + table + "".join(f"\n![{Path(p).name}]({Path(p).name})\n" for p in plots)
+    )
+    print(table)
+    print(f"wrote {out / 'results.json'}, {out / 'results.md'} and {len(plots)} plots in {out}/")
     return 0
 
 

@@ -1,1 +1,6 @@
 """Action re-parametrisations: controller gains and impedance switching as RL actions."""
+
+from .gain_schedule import GainSchedule
+from .reset_options import FixedResetOptions
+
+__all__ = ["FixedResetOptions", "GainSchedule"]

@@ -1,0 +1,155 @@
+"""GainSchedule: the action is a set of gains of an analytic baseline (variable-gain control).
+
+Every control step the wrapped baseline computes the env's torque action from the observation,
+with the gains the agent chose. This turns any (env, baseline) pair into a gain-scheduling task.
+"""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+import contactgym
+
+
+class GainSchedule(gym.Wrapper):
+    """Action: ``Box(-1, 1, (k,))`` mapped onto k named gains of ``baseline``.
+
+    Args:
+        env: a contactgym env (wrapped or not).
+        baseline: baseline name (see ``contactgym.list_baselines``).
+        gains: names of the gains the agent sets (default: every gain with a finite range).
+        ranges: ``{name: (low, high)}`` overriding the baseline's documented ``gain_ranges``.
+        log_scale: map [-1, 1] log-uniformly onto [low, high] (default; needs low > 0), else
+            linearly.
+        observe_gains: add the current gains (normalised action values) under the observation
+            key ``"gains"``.
+        baseline_kwargs: fixed gain overrides passed to ``make_baseline``.
+
+    A gain whose baseline value is an array is set to the chosen scalar in every entry. The
+    action must be finite and inside [-1, 1] (1e-6 tolerance), else ``ValueError``. ``info``
+    keeps the wrapped env's keys and adds ``"gains"`` (the values used this step).
+    """
+
+    def __init__(
+        self,
+        env,
+        baseline: str,
+        gains=None,
+        ranges=None,
+        log_scale: bool = True,
+        observe_gains: bool = False,
+        baseline_kwargs=None,
+    ):
+        super().__init__(env)
+        self.policy = contactgym.make_baseline(env, baseline, **(baseline_kwargs or {}))
+        available = self.policy.gain_ranges
+        ranges = dict(ranges or {})
+        unknown = set(ranges) - set(self.policy.default_gains)
+        if unknown:
+            raise ValueError(
+                f"ranges given for unknown gains {sorted(unknown)}; "
+                f"{baseline!r} has {sorted(self.policy.default_gains)}"
+            )
+        if gains is None:
+            gains = [
+                g
+                for g in self.policy.default_gains
+                if np.all(np.isfinite(ranges.get(g, available.get(g, (-np.inf, np.inf)))))
+            ]
+        gains = list(gains)
+        if not gains:
+            raise ValueError(f"no gain to schedule for baseline {baseline!r}")
+        self.gain_names = gains
+        lows, highs = [], []
+        for g in gains:
+            if g not in self.policy.default_gains:
+                raise ValueError(
+                    f"baseline {baseline!r} has no gain {g!r}; gains: "
+                    f"{sorted(self.policy.default_gains)}"
+                )
+            lo, hi = (float(v) for v in ranges.get(g, available.get(g, (-np.inf, np.inf))))
+            if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):
+                raise ValueError(f"gain {g!r} needs a finite range low < high, got ({lo}, {hi})")
+            base_lo, base_hi = available.get(g, (-np.inf, np.inf))
+            if lo < base_lo or hi > base_hi:
+                raise ValueError(
+                    f"range ({lo}, {hi}) of gain {g!r} leaves its admissible range "
+                    f"({base_lo}, {base_hi})"
+                )
+            if log_scale and lo <= 0:
+                raise ValueError(
+                    f"log_scale needs a positive range for gain {g!r}, got "
+                    f"({lo}, {hi}); pass log_scale=False"
+                )
+            lows.append(lo)
+            highs.append(hi)
+        self.low, self.high = np.array(lows), np.array(highs)
+        self.log_scale = log_scale
+        self.observe_gains = observe_gains
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(len(gains),), dtype=np.float32)
+        if observe_gains:
+            if not isinstance(env.observation_space, spaces.Dict):
+                raise ValueError("observe_gains needs a Dict observation space")
+            self.observation_space = spaces.Dict(
+                {
+                    **env.observation_space.spaces,
+                    "gains": spaces.Box(-1.0, 1.0, shape=(len(gains),), dtype=np.float64),
+                }
+            )
+        self._last_action = np.zeros(len(gains))
+
+    def gains_for(self, action) -> dict:
+        """The gain values an action maps to."""
+        a = (np.asarray(action, float) + 1.0) / 2.0
+        if self.log_scale:
+            values = np.exp(np.log(self.low) + a * (np.log(self.high) - np.log(self.low)))
+        else:
+            values = self.low + a * (self.high - self.low)
+        return dict(zip(self.gain_names, values.tolist(), strict=True))
+
+    def _check(self, action) -> np.ndarray:
+        try:
+            a = np.asarray(action, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise ValueError(f"action must be numeric, got {action!r}") from None
+        if a.shape != self.action_space.shape:
+            raise ValueError(f"action has shape {a.shape}, expected {self.action_space.shape}")
+        if not np.all(np.isfinite(a)):
+            raise ValueError(f"action has non-finite entries: {a.tolist()}")
+        if np.any(np.abs(a) > 1.0 + 1e-6):
+            raise ValueError(f"action {a.tolist()} is outside [-1, 1]")
+        return np.clip(a, -1.0, 1.0)
+
+    def _obs(self, obs):
+        if self.observe_gains:
+            obs = dict(obs)
+            obs["gains"] = self._last_action.copy()
+        return obs
+
+    def reset(self, *, seed=None, options=None):
+        obs, info = self.env.reset(seed=seed, options=options)
+        self.policy.reset(seed=seed)
+        self._obs_env = obs
+        self._last_action = np.zeros(len(self.gain_names))
+        return self._obs(obs), info
+
+    def step(self, action):
+        a = self._check(action)
+        gains = self.gains_for(a)
+        self.policy.set_gains(
+            **{
+                k: np.full_like(np.asarray(self.policy.gains[k], float), v)
+                if np.ndim(self.policy.gains[k])
+                else v
+                for k, v in gains.items()
+            }
+        )
+        env_action = self.policy(self._obs_env)
+        obs, reward, terminated, truncated, info = self.env.step(env_action)
+        self._obs_env = obs
+        self._last_action = a
+        info = dict(info)
+        info["gains"] = gains
+        return self._obs(obs), reward, terminated, truncated, info
