@@ -1,0 +1,390 @@
+"""CartesianRegulation-v0: set-point regulation of the DRILL-BOT Cartesian robot (paper 002).
+
+## Description
+DRILL-BOT is a 3-DOF Cartesian (PPP) robot with z vertical (spec 002.1): three lead-screw
+carriages, x carrying y carrying z, the tool tip 5 cm below the z carriage. The task is to bring
+the tool tip from a start point at rest to a constant set-point ``x_d`` and hold it there, the
+regulation problem of paper 002 (x~ = x_d - x, eq. 20-34). The paper gives no masses, friction,
+gains, set-points or results (spec A14-A15); the robot uses the spec's placeholder table
+(:func:`contactgym.models.arms.drillbot_spec`) and the task the spec's protocol: 0.1 m steps per
+axis, 1 ms sampling, 5 s runs. The baselines are the Cartesian PD (27) and Pascal (34)
+controllers with gravity and friction compensation (:mod:`contactgym.controllers.cartesian`).
+
+## Action Space
+``Box(-1, 1, (3,), float32)``: the actuator (carriage) forces of the x, y, z axes normalised by
+the actuator limit 2 pi 3.18 N m / 5 mm = 3996 N per axis (``model.torque_limit``). Out-of-range
+actions are clipped; NaN/inf or a wrong shape raise ``ValueError``.
+
+## Observation Space
+``Dict`` of float64 boxes:
+
+| key | shape | unit | meaning |
+|---|---|---|---|
+| ``position`` | (3,) | m | tool-tip position from the encoders (quantised, see Arguments) |
+| ``velocity`` | (3,) | m/s | tip velocity, filtered backward difference or exact (below) |
+| ``setpoint`` | (3,) | m | the set-point x_d |
+| ``time`` | (1,) | s | time since reset |
+
+``velocity="filtered"`` (default) takes the backward difference of ``position`` through a
+first-order low-pass filter, v_k = v_{k-1} + a ((p_k - p_{k-1})/T - v_{k-1}) with
+a = 1 - exp(-2 pi f_c T), f_c = ``velocity_cutoff_hz`` and v_0 = 0 (the robot starts at rest);
+``velocity="exact"`` gives the simulator's joint velocity mapped by J (= I).
+
+## Rewards
+``-|x_d - x| / 0.1 m - 0.01 |a|^2`` per step (x the measured tip position, a the action).
+
+## Starting State
+The robot is at rest with its tip at ``start``. ``reset(options=...)`` accepts ``start`` and
+``setpoint`` (3-vectors in the workspace, m) and ``step`` (float or 3-vector, m, default the
+``step`` argument). Not given, they are drawn from ``np_random``: ``start`` uniformly in the
+workspace shrunk by ``step`` and ``setpoint = start + step * s`` with random signs s in {-1, +1}
+per axis; given one of them, the other is drawn the same way around it. The workspace is the
+carriage box |q_i| <= 0.3 m (the URDF joint limits are 0.5 m), i.e. the tip box
+x, y in [-0.3, 0.3], z in [-0.35, 0.25] m. Unknown keys or points outside it raise ``ValueError``.
+
+## Episode End
+Truncation at ``duration`` (default 5 s). Termination only when the simulation becomes unstable
+(non-finite state; ``info["unstable"] = True``). ``info["is_success"]``: tip error below
+``success_tolerance`` (default 0.1 mm). At the last step ``info["episode_metrics"]`` holds
+``l2_index_mm`` (paper 002 eq. 44 over the episode), ``final_err_mm``,
+``peak_actuator_force_N``, ``saturated_fraction`` (fraction of steps with an axis at the
+actuator limit), ``convergence_time_s`` (time after which the error stays below the success
+tolerance), ``unstable`` and ``success`` (final error below the tolerance).
+
+## Arguments
+``gymnasium.make("contactgym/CartesianRegulation-v0", duration=5.0, velocity="filtered",
+velocity_cutoff_hz=100.0, encoder_resolution=ENCODER_RESOLUTION, step=0.1,
+success_tolerance=1e-4, coulomb_scale=1.0, physics=None, render_mode=None)``.
+``coulomb_scale`` scales the true Coulomb friction against the table (the controllers keep the
+nominal model: the spec's optional +-20 % mismatch, A18). ``encoder_resolution=None`` turns the
+quantisation off.
+
+## Physics
+PyBullet, dt = 1 ms, one physics step per control step (T_s = 1 ms, spec A14), 10 solver
+iterations, gravity (0, 0, -9.81). The URDF is generated from the DRILL-BOT table: effective axis
+masses diag(20, 8, 3) kg (carriages 12, 5, 3 kg), viscous friction diag(20, 15, 10) N s/m as the
+URDF joint damping (applied by PyBullet as -D q'). The smoothed Coulomb friction
+-diag(5, 4, 3) tanh(q'/0.001) N is not in the URDF: the env adds it to the actuator force in a
+World pre-step callback, registered before the robot's own torque callback, so it is evaluated
+from the joint velocity at the start of every physics step. No contact: the robot moves in free
+space (the joint limits at +-0.5 m are never reached from the workspace).
+
+## Version History
+* v0: initial version.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from gymnasium import spaces
+
+from ..metrics import convergence_time, l2_index
+from ..models.arms import CartesianModel
+from ..sim import PhysicsSettings, Robot
+from .base import ContactEnv, torque_action_space, vector_box
+
+#: 1024000 encoder counts per revolution through a 5 mm lead (spec 002.1), m per count
+ENCODER_RESOLUTION = 0.005 / 1024000
+#: carriage box |q_i| <= this (m)
+JOINT_RANGE = 0.3
+#: observation bound of the velocity (m/s): above what full force can reach inside the 1 m stroke
+MAX_SPEED = 100.0
+
+_PD = "contactgym.controllers.cartesian"
+
+
+class CartesianRegulationEnv(ContactEnv):
+    __doc__ = __doc__
+
+    physics = PhysicsSettings(dt=1e-3, steps_per_control=1, gravity=(0.0, 0.0, -9.81))
+    baselines = {
+        "pd": f"{_PD}:make_pd",
+        "pascal": f"{_PD}:make_pascal",
+        "pascal_j2": f"{_PD}:make_pascal_j2",
+        "pascal_j3": f"{_PD}:make_pascal_j3",
+        "pascal_peak": f"{_PD}:make_pascal_peak",
+        "pascal_peak_j2": f"{_PD}:make_pascal_peak_j2",
+        "pascal_peak_j3": f"{_PD}:make_pascal_peak_j3",
+        "pd_tuned": f"{_PD}:make_pd_tuned",
+        "pascal_peak_tuned": f"{_PD}:make_pascal_peak_tuned",
+    }
+    reset_option_keys = frozenset({"start", "setpoint", "step"})
+    camera = {"eye": (1.1, -1.1, 0.6), "target": (0.0, 0.0, -0.05), "up": (0.0, 0.0, 1.0)}
+
+    def __init__(
+        self,
+        render_mode: str | None = None,
+        physics: dict | None = None,
+        duration: float = 5.0,
+        velocity: str = "filtered",
+        velocity_cutoff_hz: float = 100.0,
+        encoder_resolution: float | None = ENCODER_RESOLUTION,
+        step: float = 0.1,
+        success_tolerance: float = 1e-4,
+        coulomb_scale: float = 1.0,
+    ):
+        super().__init__(render_mode=render_mode, physics=physics)
+        self.duration = _positive("duration", duration)
+        if velocity not in ("filtered", "exact"):
+            raise ValueError(f"velocity must be 'filtered' or 'exact', got {velocity!r}")
+        self.velocity_source = velocity
+        self.velocity_cutoff_hz = _positive("velocity_cutoff_hz", velocity_cutoff_hz)
+        if encoder_resolution is not None:
+            encoder_resolution = _positive("encoder_resolution", encoder_resolution)
+        self.encoder_resolution = encoder_resolution
+        self.step_size = self._check_step(step)
+        self.success_tolerance = _positive("success_tolerance", success_tolerance)
+        if not (np.isfinite(coulomb_scale) and coulomb_scale >= 0):
+            raise ValueError(f"coulomb_scale must be finite and >= 0, got {coulomb_scale!r}")
+        self.coulomb_scale = float(coulomb_scale)
+
+        self.model = CartesianModel()
+        self.force_limit = self.model.torque_limit.copy()
+        self.workspace_low = self.model.fk(-JOINT_RANGE * np.ones(3))
+        self.workspace_high = self.model.fk(JOINT_RANGE * np.ones(3))
+        T = self.settings.control_dt
+        self._alpha = 1.0 - np.exp(-2.0 * np.pi * self.velocity_cutoff_hz * T)
+
+        self.action_space = torque_action_space(3)
+        big = self.model.fk(np.full(3, 1.0))
+        self.observation_space = spaces.Dict(
+            {
+                "position": vector_box(3, -big, big),
+                "velocity": vector_box(3, -MAX_SPEED, MAX_SPEED),
+                "setpoint": vector_box(3, self.workspace_low, self.workspace_high),
+                "time": vector_box(1, 0.0, 1e6),
+            }
+        )
+        self.robot = None
+        self._log: dict = {}
+
+    # ------------------------------------------------------------------ options
+    @staticmethod
+    def _check_step(step) -> np.ndarray:
+        try:
+            s = np.broadcast_to(np.asarray(step, dtype=float), (3,)).copy()
+        except (TypeError, ValueError):
+            raise ValueError(f"step must be a positive float or a 3-vector, got {step!r}") from None
+        if np.any(~np.isfinite(s)) or np.any(s <= 0) or np.any(s >= JOINT_RANGE):
+            raise ValueError(
+                f"step must be in (0, {JOINT_RANGE}) m per axis (so that start and set-point fit "
+                f"in the workspace), got {step!r}"
+            )
+        return s
+
+    def _check_point(self, name, value) -> np.ndarray:
+        try:
+            p = np.asarray(value, dtype=float)
+        except (TypeError, ValueError):
+            raise ValueError(f"{name} must be a 3-vector of floats, got {value!r}") from None
+        if p.shape != (3,) or not np.all(np.isfinite(p)):
+            raise ValueError(f"{name} must be a finite 3-vector (m), got {value!r}")
+        eps = 1e-12
+        if np.any(p < self.workspace_low - eps) or np.any(p > self.workspace_high + eps):
+            raise ValueError(
+                f"{name} {p.tolist()} is outside the workspace "
+                f"[{self.workspace_low.tolist()}, {self.workspace_high.tolist()}] m"
+            )
+        return p
+
+    def _draw_around(self, centre, step) -> np.ndarray:
+        """centre + step * s with random signs, keeping the point in the workspace."""
+        signs = np.where(self.np_random.random(3) < 0.5, -1.0, 1.0)
+        out = centre + step * signs
+        flip = (out < self.workspace_low) | (out > self.workspace_high)
+        out[flip] = centre[flip] - step[flip] * signs[flip]
+        if np.any(out < self.workspace_low) or np.any(out > self.workspace_high):
+            raise ValueError(
+                f"no point at a {step.tolist()} m step from {centre.tolist()} fits in the "
+                "workspace; give both start and setpoint"
+            )
+        return out
+
+    def _task_points(self, options) -> tuple[np.ndarray, np.ndarray]:
+        step = self._check_step(options["step"]) if "step" in options else self.step_size
+        start = self._check_point("start", options["start"]) if "start" in options else None
+        goal = self._check_point("setpoint", options["setpoint"]) if "setpoint" in options else None
+        if start is None and goal is None:
+            low, high = self.workspace_low + step, self.workspace_high - step
+            start = low + (high - low) * self.np_random.random(3)
+        if goal is None:
+            goal = self._draw_around(start, step)
+        elif start is None:
+            start = self._draw_around(goal, step)
+        return start, goal
+
+    # -------------------------------------------------------------------- hooks
+    def _build(self, options: dict) -> None:
+        start, goal = self._task_points(options)
+        self.setpoint = goal
+        self._force = np.zeros(3)
+        # registered before the robot, so Coulomb friction joins the actuator force it re-sends
+        self.world.add_pre_step(self._add_coulomb_friction)
+        self.robot = Robot(self.world, "drillbot", q0=self.model.ik(start))
+        self._last_position = self._measure(self.robot.state()[0])
+        self._velocity = np.zeros(3)
+        self._observed_at = self.world.physics_steps
+        self._log = {
+            k: []
+            for k in ("t", "position", "error", "velocity", "velocity_true", "force", "saturated")
+        }
+        self._start = start
+
+    def coulomb_friction(self, dq) -> np.ndarray:
+        """The true smoothed Coulomb force on the carriages, -F_c tanh(q'/v_s) (N)."""
+        m = self.model
+        return -self.coulomb_scale * m.coulomb * np.tanh(np.asarray(dq) / m.coulomb_velocity)
+
+    def _add_coulomb_friction(self) -> None:
+        _, dq = self.robot.state()
+        self.robot.set_torques(self._force + self.coulomb_friction(dq))
+
+    def _apply_action(self, action: np.ndarray) -> None:
+        self._force = np.asarray(action, float) * self.force_limit
+        self._saturated = bool(np.any(np.abs(action) >= 1.0))
+
+    def _measure(self, q) -> np.ndarray:
+        if self.encoder_resolution is not None:
+            q = np.round(q / self.encoder_resolution) * self.encoder_resolution
+        return self.model.fk(q)
+
+    def _observe(self) -> dict:
+        q, dq = self.robot.state()
+        position = self._measure(q)
+        if self.world.physics_steps != self._observed_at:
+            # (backward difference) -> first-order low-pass filter, once per control step
+            raw = (position - self._last_position) / self.settings.control_dt
+            self._velocity = self._velocity + self._alpha * (raw - self._velocity)
+            self._last_position = position
+            self._observed_at = self.world.physics_steps
+        velocity = (
+            self.model.jacobian(q) @ dq if self.velocity_source == "exact" else self._velocity
+        )
+        self._true_position, self._true_velocity = self.model.fk(q), self.model.jacobian(q) @ dq
+        return {
+            "position": position,
+            "velocity": np.array(velocity, dtype=np.float64),
+            "setpoint": self.setpoint.copy(),
+            "time": np.array([self.world.time]),
+        }
+
+    def _after_step(self, obs: dict) -> None:
+        log = self._log
+        log["t"].append(self.world.time)
+        log["position"].append(self._true_position)
+        log["error"].append(self.setpoint - self._true_position)
+        log["velocity"].append(obs["velocity"])
+        log["velocity_true"].append(self._true_velocity)
+        log["force"].append(self._force.copy())
+        log["saturated"].append(self._saturated)
+
+    def _reward(self, obs: dict) -> float:
+        err = np.linalg.norm(obs["setpoint"] - obs["position"])
+        return -err / 0.1 - 0.01 * float(np.sum((self._force / self.force_limit) ** 2))
+
+    def _task_done(self) -> tuple[bool, bool]:
+        return False, self.world.time >= self.duration - 1e-9
+
+    def _is_success(self) -> bool:
+        return bool(np.linalg.norm(self.setpoint - self._true_position) < self.success_tolerance)
+
+    def _episode_metrics(self, unstable: bool) -> dict:
+        log = self.episode_log
+        err = np.linalg.norm(log["error"], axis=1) if len(log["t"]) else np.zeros(0)
+        final = float(err[-1]) if err.size else float("nan")
+        return {
+            "l2_index_mm": 1e3 * l2_index(log["error"], self.settings.control_dt),
+            "final_err_mm": 1e3 * final,
+            "peak_actuator_force_N": float(np.max(np.abs(log["force"]))) if err.size else 0.0,
+            "saturated_fraction": float(np.mean(log["saturated"])) if err.size else 0.0,
+            "convergence_time_s": (
+                convergence_time(log["t"], err, self.success_tolerance) if err.size else np.inf
+            ),
+            "unstable": bool(unstable),
+            "success": bool((not unstable) and final < self.success_tolerance),
+        }
+
+    def controller_context(self) -> dict:
+        return {
+            "model": self.model,
+            "dt": self.settings.control_dt,
+            "torque_limit": self.force_limit.copy(),
+            "velocity_source": self.velocity_source,
+            "largest_step": float(np.max(self.step_size)),
+        }
+
+    @property
+    def episode_log(self) -> dict:
+        """Arrays over the control steps: t (N,), position, error (set-point - tip), velocity
+        (observed), velocity_true, force (actuator) (N, 3), saturated (N,), l2_running_mm (N,)
+        (eq. 44 as a running value), setpoint (3,), start (3,)."""
+        out = {}
+        for k, v in self._log.items():
+            out[k] = np.asarray(v, dtype=bool if k == "saturated" else float)
+        n = len(out.get("t", []))
+        for k in ("position", "error", "velocity", "velocity_true", "force"):
+            out[k] = out.get(k, np.zeros((0, 3))).reshape(n, 3)
+        if n:
+            e2 = np.cumsum(np.sum(out["error"] ** 2, axis=1))
+            out["l2_running_mm"] = 1e3 * np.sqrt(e2 / np.arange(1, n + 1))  # (44), running
+        else:
+            out["l2_running_mm"] = np.zeros(0)
+        out["setpoint"] = np.asarray(getattr(self, "setpoint", np.zeros(3)), float)
+        out["start"] = np.asarray(getattr(self, "_start", np.zeros(3)), float)
+        return out
+
+
+def _positive(name, value) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a positive number, got {value!r}") from None
+    if not (np.isfinite(v) and v > 0):
+        raise ValueError(f"{name} must be positive and finite, got {value!r}")
+    return v
+
+
+# ------------------------------------------------------------------------ evaluation
+#: the largest step of the protocol: 0.1 m on every axis at once, from the workspace centre
+LARGEST_STEP = {"start": [-0.05, -0.05, -0.1], "setpoint": [0.05, 0.05, 0.0]}
+
+
+def evaluation_cases(quick: bool = False) -> list[dict]:
+    """Paper 002's only claim, L2(Pascal) < L2(PD) (Fig. 6), under the spec's fair protocols (A16):
+    equal gains (equal linearisation, SI units) and equal peak actuator force for the largest step;
+    plus both laws with equally tuned damping, and 20 random starts per law."""
+    claim = {"l2_index_mm": "L2(Pascal) < L2(PD)"}
+    env_kwargs = {"duration": 2.0} if quick else {}
+    cases = []
+    for scenario, names in (
+        ("largest_step/equal_gains", ("pd", "pascal", "pascal_j2", "pascal_j3")),
+        (
+            "largest_step/equal_peak_force",
+            ("pd", "pascal_peak", "pascal_peak_j2", "pascal_peak_j3"),
+        ),
+        ("largest_step/equal_peak_force_tuned_damping", ("pd_tuned", "pascal_peak_tuned")),
+    ):
+        for name in names:
+            cases.append(
+                {
+                    "scenario": scenario,
+                    "baseline": name,
+                    "env_kwargs": dict(env_kwargs),
+                    "reset_options": dict(LARGEST_STEP),
+                    "seeds": [0],
+                    "paper": claim,
+                }
+            )
+    seeds = list(range(3)) if quick else list(range(20))
+    for name in ("pd", "pascal"):
+        cases.append(
+            {
+                "scenario": "random_starts",
+                "baseline": name,
+                "env_kwargs": dict(env_kwargs),
+                "reset_options": {},
+                "seeds": seeds,
+                "paper": {"final_err_mm": "regulates (no number given)"},
+            }
+        )
+    return cases

@@ -1,0 +1,329 @@
+"""CartesianRegulation-v0 (DRILL-BOT, paper 002), its PD/Pascal baselines, the free-motion laws."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import contactgym
+from contactgym.controllers import cartesian as cart
+from contactgym.controllers.free_motion import (
+    FreeMotionLaw,
+    cartesian_force,
+    psi,
+    psi_bound,
+    scaled_psi,
+)
+from contactgym.envs.cartesian_regulation import (
+    LARGEST_STEP,
+    CartesianRegulationEnv,
+    evaluation_cases,
+)
+from contactgym.models.arms import G0, PlanarA465Model
+from contactgym.sim import PhysicsSettings, Robot, World
+
+ENV_ID = "contactgym/CartesianRegulation-v0"
+METRIC_KEYS = {
+    "l2_index_mm",
+    "final_err_mm",
+    "peak_actuator_force_N",
+    "saturated_fraction",
+    "unstable",
+    "success",
+}
+
+
+def run(env, name, seed=0, options=None, **gains):
+    return cart.run_episode(env, contactgym.make_baseline(env, name, **gains), seed, options)
+
+
+# ------------------------------------------------------------------------------- psi
+@pytest.mark.parametrize("j", [1, 2, 3])
+def test_psi_is_odd_increasing_unit_slope_and_bounded(j):
+    x = np.linspace(-20, 20, 4001)
+    y = psi(x, j)
+    np.testing.assert_allclose(psi(-x, j), -y, rtol=0, atol=1e-15)  # odd
+    assert np.all(np.diff(psi(np.linspace(-5, 5, 2001), j)) > 0)  # strictly increasing
+    h = 1e-6
+    assert (psi(h, j) - psi(-h, j)) / (2 * h) == pytest.approx(1.0, abs=1e-9)  # slope 1 at 0
+    bound = 2.0 ** (1.0 / (2 * j))
+    assert psi_bound(j) == bound
+    assert np.all(np.abs(y) <= bound) and abs(psi(20.0, j)) == pytest.approx(bound, rel=1e-12)
+    assert np.all(np.abs(psi(np.linspace(-8, 8, 101), j)) < bound)
+
+
+def test_psi_series_and_near_identity_in_si_units():
+    x = 1e-2
+    assert psi(x, 1) == pytest.approx(x + x**3 / 6, rel=1e-8)  # spec 002.2 series
+    assert psi(x, 2) == pytest.approx(x - x**3 / 3, rel=1e-8)
+    assert psi(0.1, 1) == pytest.approx(0.10016, abs=1e-5)  # within 0.4 % of the identity
+
+
+@pytest.mark.parametrize("bad", [0, -1, 1.5, True, "2"])
+def test_psi_rejects_non_positive_integer_rows(bad):
+    with pytest.raises(ValueError):
+        psi(0.3, bad)
+
+
+def test_scaled_psi_keeps_the_linearisation_and_bounds_the_force():
+    assert scaled_psi(1e-7, 0.03) == pytest.approx(1e-7, rel=1e-9)
+    assert scaled_psi(1.0, 0.03, 2) == pytest.approx(0.03 * 2**0.25, rel=1e-12)
+    with pytest.raises(ValueError):
+        scaled_psi(0.1, 0.0)
+    with pytest.raises(ValueError):
+        cartesian_force(np.zeros(3), np.zeros(3), 1.0, 1.0, law="pid")
+
+
+# ------------------------------------------------------------------------- the env
+def test_check_env_direct_and_via_make():
+    check_env(CartesianRegulationEnv(duration=0.05), skip_render_check=True)
+    env = gym.make(ENV_ID, duration=0.05)
+    check_env(env.unwrapped, skip_render_check=True)
+    env.close()
+
+
+def test_registered_baselines():
+    names = contactgym.list_baselines(ENV_ID)
+    assert {"pd", "pascal", "pascal_j2", "pascal_j3", "pascal_peak"} <= set(names)
+
+
+def test_robot_feels_the_documented_mass_friction_and_gravity():
+    """Oracle: per physics step m dv/dt = F_actuator - D v - F_c tanh(v / v_s) - m_z g0 e_z
+    exactly, with the masses, viscous D (URDF) and Coulomb (env pre-step) of the table."""
+    env = CartesianRegulationEnv(velocity="exact", encoder_resolution=None, duration=0.1)
+    obs, _ = env.reset(options={"start": [0.0, 0.0, 0.0], "setpoint": [0.1, 0.1, 0.1]})
+    a = np.array([0.05, -0.03, 0.0], dtype=np.float32)
+    v = [obs["velocity"]]
+    for _ in range(100):
+        obs, *_ = env.step(a)
+        v.append(obs["velocity"])
+    v = np.array(v)
+    m = env.model
+    F = a.astype(float) * m.torque_limit
+    predicted = (
+        F - np.diag(m.D) * v[:-1] - m.coulomb * np.tanh(v[:-1] / m.coulomb_velocity)
+    ) / np.diag(m.M) - np.array([0.0, 0.0, G0])
+    measured = np.diff(v, axis=0) / env.settings.dt
+    np.testing.assert_allclose(measured, predicted, rtol=0, atol=1e-9)
+    assert np.all(np.abs(v[-1]) > 0.5)  # the check covered the sliding regime too
+    env.close()
+
+
+def test_filtered_velocity_is_backward_difference_through_low_pass():
+    env = CartesianRegulationEnv(encoder_resolution=None, duration=0.05, velocity_cutoff_hz=50.0)
+    obs, _ = env.reset(options={"start": [0.0, 0.0, 0.0], "setpoint": [0.1, 0.1, 0.1]})
+    alpha = 1 - np.exp(-2 * np.pi * 50.0 * 1e-3)
+    p_prev, v_est = obs["position"], np.zeros(3)
+    for _ in range(20):
+        obs, *_ = env.step(np.array([0.1, 0.1, 0.1], dtype=np.float32))
+        v_est = v_est + alpha * ((obs["position"] - p_prev) / 1e-3 - v_est)
+        p_prev = obs["position"]
+        np.testing.assert_allclose(obs["velocity"], v_est, rtol=1e-12, atol=1e-15)
+    env.close()
+
+
+def test_encoder_quantisation():
+    env = CartesianRegulationEnv(duration=0.05)
+    obs, _ = env.reset(seed=3)
+    counts = env.model.ik(obs["position"]) / env.encoder_resolution
+    np.testing.assert_allclose(counts, np.round(counts), atol=1e-6)
+    env.close()
+
+
+def test_seeded_runs_repeat_bitwise_and_seeds_differ():
+    env = gym.make(ENV_ID, duration=0.3)
+    m1, log1 = run(env, "pascal", seed=7)
+    m2, log2 = run(env, "pascal", seed=7)
+    assert m1 == m2
+    for key in log1:
+        assert np.array_equal(log1[key], log2[key]), key
+    _, log3 = run(env, "pascal", seed=8)
+    assert not np.array_equal(log1["start"], log3["start"])
+    env.close()
+
+
+def test_random_task_follows_the_protocol():
+    env = CartesianRegulationEnv(duration=0.05)
+    for seed in range(10):
+        obs, _ = env.reset(seed=seed)
+        np.testing.assert_allclose(np.abs(obs["setpoint"] - env._start), 0.1, atol=1e-12)
+        assert np.all(obs["setpoint"] >= env.workspace_low)
+        assert np.all(obs["setpoint"] <= env.workspace_high)
+        np.testing.assert_allclose(obs["position"], env._start, atol=1e-8)
+    obs, _ = env.reset(seed=0, options={"setpoint": [0.29, 0.0, 0.0], "step": 0.05})
+    assert obs["setpoint"][0] - env._start[0] == pytest.approx(0.05)  # only -x fits
+    env.close()
+
+
+@pytest.mark.parametrize(
+    "options",
+    [
+        {"goal": [0, 0, 0]},
+        {"start": [0.0, 0.0]},
+        {"start": [np.nan, 0.0, 0.0]},
+        {"start": [0.0, 0.0, 0.5]},
+        {"setpoint": "here"},
+        {"step": -0.1},
+        {"step": 0.4},
+        {"step": [0.1, 0.1]},
+        "not a dict",
+    ],
+)
+def test_malformed_reset_options_raise(options):
+    env = CartesianRegulationEnv(duration=0.05)
+    with pytest.raises(ValueError):
+        env.reset(seed=0, options=options)
+    env.close()
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        {"velocity": "measured"},
+        {"velocity_cutoff_hz": 0.0},
+        {"duration": -1.0},
+        {"encoder_resolution": 0.0},
+        {"coulomb_scale": -0.1},
+        {"step": 0.0},
+        {"physics": {"dt": -1.0}},
+    ],
+)
+def test_malformed_arguments_raise(kwargs):
+    with pytest.raises(ValueError):
+        CartesianRegulationEnv(**kwargs)
+
+
+def test_bad_actions_raise():
+    env = CartesianRegulationEnv(duration=0.05)
+    env.reset(seed=0)
+    with pytest.raises(ValueError):
+        env.step(np.array([np.nan, 0.0, 0.0]))
+    with pytest.raises(ValueError):
+        env.step(np.zeros(2))
+    env.close()
+
+
+def test_pd_baseline_torque_is_the_law_with_gravity_and_friction_compensation():
+    env = CartesianRegulationEnv(velocity="exact", duration=0.05)
+    obs, _ = env.reset(options={"start": [0.0, 0.0, 0.0], "setpoint": [0.01, -0.02, 0.005]})
+    policy = contactgym.make_baseline(env, "pd")
+    policy.reset()
+    obs = dict(obs, velocity=np.array([0.01, 0.0, -0.002]))
+    m = env.model
+    expected = (
+        cart.KP * (obs["setpoint"] - obs["position"])
+        - cart.KV * obs["velocity"]
+        + m.gravity(None)
+        + m.friction(obs["velocity"])
+    )
+    np.testing.assert_allclose(policy.torque(obs), expected, rtol=1e-12)
+    with pytest.raises(ValueError):
+        contactgym.make_baseline(env, "pascal", j=1.5)
+    with pytest.raises(ValueError):
+        contactgym.make_baseline(env, "pd", friction_scale=3.0)
+    env.close()
+
+
+@pytest.mark.parametrize("name", ["pd", "pascal"])
+def test_twenty_random_starts_converge_below_0p1_mm_without_saturation(name):
+    env = gym.make(ENV_ID, duration=0.8)
+    for seed in range(20):
+        m, log = run(env, name, seed=seed)
+        assert set(m) >= METRIC_KEYS
+        assert m["success"] and not m["unstable"]
+        assert m["final_err_mm"] < 0.1, (seed, m)
+        assert m["saturated_fraction"] == 0.0 and m["peak_actuator_force_N"] < 3996.0
+    assert set(log) >= {"t", "position", "error", "force", "l2_running_mm"}
+    env.close()
+
+
+def test_paper_claim_under_the_fair_protocols():
+    """L2(Pascal) < L2(PD) on the largest step: equal gains (SI) and equal peak actuator force."""
+    env = gym.make(ENV_ID, duration=1.0)
+    opts = dict(LARGEST_STEP)
+    pd, _ = run(env, "pd", options=opts)
+    for name in ("pascal", "pascal_j2", "pascal_peak", "pascal_peak_j3"):
+        m, _ = run(env, name, options=opts)
+        assert m["l2_index_mm"] < pd["l2_index_mm"], name
+        assert m["final_err_mm"] < 0.1
+    peak, _ = run(env, "pascal_peak", options=opts)
+    assert peak["peak_actuator_force_N"] == pytest.approx(pd["peak_actuator_force_N"], rel=1e-6)
+    # with equal gains Pascal differs from PD only through psi's curvature (a few %)
+    eq, _ = run(env, "pascal", options=opts)
+    assert abs(eq["l2_index_mm"] / pd["l2_index_mm"] - 1) < 0.05
+    env.close()
+
+
+def test_evaluation_cases_are_runnable():
+    cases = evaluation_cases(quick=True)
+    names = set(contactgym.list_baselines(ENV_ID))
+    for case in cases:
+        assert {"scenario", "baseline", "env_kwargs", "reset_options", "seeds", "paper"} <= set(
+            case
+        )
+        assert case["baseline"] in names
+        env = gym.make(ENV_ID, **{**case["env_kwargs"], "duration": 0.002})
+        env.reset(seed=case["seeds"][0], options=case["reset_options"])
+        contactgym.make_baseline(env, case["baseline"]).reset()
+        env.close()
+    assert {c["scenario"] for c in cases} >= {
+        "largest_step/equal_gains",
+        "largest_step/equal_peak_force",
+        "random_starts",
+    }
+    assert len(evaluation_cases()[-1]["seeds"]) == 20
+
+
+def test_report_plots(tmp_path):
+    env = gym.make(ENV_ID, duration=0.05)
+    runs = []
+    for case in (
+        {"scenario": "largest_step/equal_gains", "baseline": "pd"},
+        {"scenario": "largest_step/equal_gains", "baseline": "pascal"},
+        {"scenario": "random_starts", "baseline": "pd"},
+    ):
+        m, log = run(env, case["baseline"], options=dict(LARGEST_STEP))
+        runs.append((case, 0, m, log))
+    from contactgym.reports.cartesian import plot
+
+    paths = plot(runs, str(tmp_path))
+    assert len(paths) == 4 and all(p.endswith(".png") for p in paths)
+    env.close()
+
+
+# ------------------------------------------------------ Jacobian-transpose forms on the A465
+@pytest.mark.parametrize("law", ["pd", "pascal"])
+def test_jacobian_transpose_laws_regulate_the_planar_a465_in_pybullet(law):
+    """FreeMotionLaw (27)/(34) + g(q) drives the A465 tip (x, y, phi) to < 0.5 mm in free space."""
+    model = PlanarA465Model()
+    world = World(PhysicsSettings(dt=1e-3, gravity=(0.0, -G0, 0.0)))
+    x0 = np.array([0.55, 0.25, -0.3])
+    robot = Robot(world, "a465_planar", q0=model.ik(x0))
+    x_des = x0 + np.array([0.06, -0.08, 0.2])
+    law_ = FreeMotionLaw(model, kp=(3000.0, 3000.0, 100.0), kv=(300.0, 300.0, 10.0), law=law)
+    for _ in range(3000):
+        q, dq = robot.state()
+        tau = np.clip(law_.torque(q, dq, x_des), -model.torque_limit, model.torque_limit)
+        robot.set_torques(tau)
+        world.step()
+    q, dq = robot.state()
+    tip = robot.link_pose()[0]
+    assert np.linalg.norm(tip[:2] - x_des[:2]) < 5e-4
+    assert np.linalg.norm(model.fk(q)[:2] - x_des[:2]) < 5e-4
+    assert abs(model.fk(q)[2] - x_des[2]) < 1e-3
+    world.close()
+
+
+def test_free_motion_law_signature_and_retreat_target():
+    model = PlanarA465Model()
+    law = FreeMotionLaw(model, 100.0, 10.0, "pascal", 2)
+    q = model.ik(np.array([0.5, 0.2, 0.0]))
+    tau = law.torque(q, np.zeros(3), model.fk(q))
+    np.testing.assert_allclose(tau, model.gravity(q), atol=1e-9)  # at rest on target: g(q)
+    np.testing.assert_allclose(
+        FreeMotionLaw.retreat_target([0.5, 0.2, 0.0], [0.0, 1.0, 0.0], 0.01), [0.5, 0.19, 0.0]
+    )
+    with pytest.raises(ValueError):
+        FreeMotionLaw(model, 1.0, 1.0, law="pid")
