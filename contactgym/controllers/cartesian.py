@@ -29,6 +29,12 @@ Gains (how they were chosen):
   largest step (5 s run), so both get the same tuning effort (``tune_damping`` reproduces the
   choice): 0.5 for PD (13.77 mm), 0.7 for Pascal (13.67 mm); Pascal at 0.4-0.5 exceeds PD's
   peak force and is excluded.
+
+Friction compensation mismatch (spec A18, env ``coulomb_scale``): under-compensation is harmless
+(it adds damping); over-compensating the smoothed Coulomb term by 25 % (true Coulomb 0.8 x the
+model) gives a near-zero-speed negative damping 0.2 F_c / v_s = (1000, 800, 600) N s/m that beats
+K_v + D = (1220, 495, 190) N s/m on y and z: a limit cycle of 0.07 mm (y) and 0.17 mm (z)
+amplitude, with exact or filtered velocity alike, so the 0.1 mm target is not held there.
 """
 
 from __future__ import annotations

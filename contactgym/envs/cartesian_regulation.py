@@ -109,7 +109,7 @@ class CartesianRegulationEnv(ContactEnv):
         "pascal_peak_tuned": f"{_PD}:make_pascal_peak_tuned",
     }
     reset_option_keys = frozenset({"start", "setpoint", "step"})
-    camera = {"eye": (1.1, -1.1, 0.6), "target": (0.0, 0.0, -0.05), "up": (0.0, 0.0, 1.0)}
+    camera = {"eye": (0.55, -0.55, 0.25), "target": (0.0, 0.0, -0.05), "up": (0.0, 0.0, 1.0)}
 
     def __init__(
         self,
@@ -352,7 +352,8 @@ LARGEST_STEP = {"start": [-0.05, -0.05, -0.1], "setpoint": [0.05, 0.05, 0.0]}
 def evaluation_cases(quick: bool = False) -> list[dict]:
     """Paper 002's only claim, L2(Pascal) < L2(PD) (Fig. 6), under the spec's fair protocols (A16):
     equal gains (equal linearisation, SI units) and equal peak actuator force for the largest step;
-    plus both laws with equally tuned damping, and 20 random starts per law."""
+    plus both laws with equally tuned damping, 20 random starts per law, and the true Coulomb
+    friction +-20 % off the model the controllers compensate (spec A18)."""
     claim = {"l2_index_mm": "L2(Pascal) < L2(PD)"}
     env_kwargs = {"duration": 2.0} if quick else {}
     cases = []
@@ -387,4 +388,16 @@ def evaluation_cases(quick: bool = False) -> list[dict]:
                 "paper": {"final_err_mm": "regulates (no number given)"},
             }
         )
+    for scale in (0.8, 1.2):
+        for name in ("pd", "pascal"):
+            cases.append(
+                {
+                    "scenario": f"coulomb_mismatch/true_x{scale}",
+                    "baseline": name,
+                    "env_kwargs": {**env_kwargs, "coulomb_scale": scale},
+                    "reset_options": {},
+                    "seeds": seeds[:1] if quick else seeds[:5],
+                    "paper": {"final_err_mm": "not studied in the paper (spec A18 option)"},
+                }
+            )
     return cases
