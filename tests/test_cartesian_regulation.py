@@ -273,7 +273,9 @@ def test_evaluation_cases_are_runnable():
         "largest_step/equal_peak_force",
         "random_starts",
     }
-    assert len(evaluation_cases()[-1]["seeds"]) == 20
+    full = [c for c in evaluation_cases() if c["scenario"] == "random_starts"]
+    assert {c["baseline"] for c in full} == {"pd", "pascal"}
+    assert all(len(c["seeds"]) == 20 for c in full)
 
 
 def test_report_plots(tmp_path):
