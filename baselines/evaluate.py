@@ -122,28 +122,30 @@ def _summary(values: list):
 
 
 def markdown_table(records: list[dict]) -> str:
-    """Per env: one row per (scenario, baseline), each metric as ours [paper]."""
+    """Per env, one row per (scenario, baseline) and one column per metric; a cell reads
+    ``ours`` or ``ours [paper: reported]`` where the paper reports that figure."""
     groups = defaultdict(list)
     for r in records:
         groups[(r["env"], r["scenario"], r["baseline"])].append(r)
     out = []
     for env_id in dict.fromkeys(r["env"] for r in records):
+        rows = [(k, rs) for k, rs in groups.items() if k[0] == env_id]
+        keys = list(dict.fromkeys(m for _, rs in rows for r in rs for m in r["metrics"]))
+        keys += [m for _, rs in rows for m in (rs[0].get("paper") or {}) if m not in keys]
+        keys = list(dict.fromkeys(keys))
         out.append(f"\n### {env_id}\n")
-        out.append("| scenario | baseline | seeds | metric | ours | paper |")
-        out.append("|---|---|---|---|---|---|")
-        for (eid, scenario, baseline), rs in groups.items():
-            if eid != env_id:
-                continue
-            keys = list(dict.fromkeys(k for r in rs for k in r["metrics"]))
+        out.append("| scenario | baseline | seeds | " + " | ".join(keys) + " |")
+        out.append("|---|---|---|" + "---|" * len(keys))
+        for (_, scenario, baseline), rs in rows:
             paper = rs[0].get("paper") or {}
-            keys += [k for k in paper if k not in keys]
-            for i, k in enumerate(keys):
+            cells = []
+            for k in keys:
                 ours = [r["metrics"][k] for r in rs if k in r["metrics"]]
-                out.append(
-                    f"| {scenario if i == 0 else ''} | {baseline if i == 0 else ''} | "
-                    f"{len(rs) if i == 0 else ''} | {k} | {_summary(ours) if ours else '—'} | "
-                    f"{_fmt(paper[k]) if k in paper else ''} |"
-                )
+                cell = _summary(ours) if ours else "—"
+                if k in paper:
+                    cell += f" [paper: {_fmt(paper[k])}]"
+                cells.append(cell)
+            out.append(f"| {scenario} | {baseline} | {len(rs)} | " + " | ".join(cells) + " |")
     return "\n".join(out) + "\n"
 
 

@@ -20,6 +20,7 @@ import os
 import platform
 import resource
 import time
+from functools import partial
 
 import gymnasium as gym
 import numpy as np
@@ -70,7 +71,9 @@ class _BaselineAct:
 
 
 def _vector_rate(env_id: str, n: int, steps: int) -> float:
-    vec = gym.vector.AsyncVectorEnv([lambda: gym.make(env_id)] * n, context="spawn")
+    vec = gym.vector.AsyncVectorEnv(
+        [partial(gym.make, f"contactgym:{env_id}")] * n, context="spawn"
+    )
     try:
         vec.reset(seed=0)
         rng = np.random.default_rng(0)

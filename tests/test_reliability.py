@@ -3,6 +3,7 @@
 import os
 import subprocess
 import sys
+from functools import partial
 
 import gymnasium as gym
 import numpy as np
@@ -90,7 +91,10 @@ def test_seeded_rollouts_are_bitwise_identical_in_and_across_processes(env_id):
 
 @pytest.mark.parametrize("env_id", ENV_IDS)
 def test_async_vector_env_with_spawn_matches_serial(env_id):
-    vec = gym.vector.AsyncVectorEnv([lambda: gym.make(env_id)] * 2, context="spawn")
+    # "module:id" makes each spawned worker import contactgym (which registers the ids)
+    vec = gym.vector.AsyncVectorEnv(
+        [partial(gym.make, f"contactgym:{env_id}")] * 2, context="spawn"
+    )
     obs, _ = vec.reset(seed=[5, 6])
     serial = [gym.make(env_id) for _ in range(2)]
     sobs = [e.reset(seed=s)[0] for e, s in zip(serial, (5, 6), strict=True)]

@@ -34,6 +34,8 @@ class ContactEnv(gym.Env):
         physics: default :class:`PhysicsSettings` of the task.
         baselines: ``{name: "module:factory"}``; ``factory(env, **overrides) -> policy``.
         max_penetration: penetration (m) beyond which the physics counts as unstable.
+        max_abs_observation: any observation entry above this (or outside the finite bounds of
+            its Box) also counts as a blow-up.
         reset_option_keys: the option keys ``reset`` accepts (others raise ``ValueError``).
     """
 
@@ -41,6 +43,7 @@ class ContactEnv(gym.Env):
     physics = PhysicsSettings()
     baselines: dict = {}
     max_penetration = 0.01
+    max_abs_observation = 1e6
     reset_option_keys: frozenset = frozenset()
     render_size = (320, 240)
     #: camera for rgb_array: eye, target and up vector in the world frame
@@ -186,7 +189,7 @@ class ContactEnv(gym.Env):
         self.world.step()
         self._steps += 1
         obs = self._observe()
-        unstable = (not self._finite(obs)) or self._penetration() > self.max_penetration
+        unstable = (not self._sane(obs)) or self._penetration() > self.max_penetration
         if unstable:
             obs = self._last_obs  # never leak NaN/inf: hold the last finite observation
             reward = -100.0
@@ -209,6 +212,23 @@ class ContactEnv(gym.Env):
         if self.render_mode == "human":
             self._pace()
         return obs, reward, terminated, truncated, info
+
+    def _sane(self, obs) -> bool:
+        """Finite, below ``max_abs_observation`` and inside the finite bounds of the space: an
+        observation that breaks these means the physics blew up."""
+        if not self._finite(obs):
+            return False
+        space = self.observation_space
+        items = obs.items() if isinstance(obs, dict) else [(None, obs)]
+        for key, value in items:
+            v = np.asarray(value)
+            if v.dtype.kind == "f" and np.any(np.abs(v) > self.max_abs_observation):
+                return False
+            box = space[key] if key is not None else space
+            if isinstance(box, spaces.Box) and box.is_bounded("both"):
+                if np.any(v < box.low) or np.any(v > box.high):
+                    return False
+        return True
 
     @staticmethod
     def _finite(obs) -> bool:
