@@ -1,0 +1,151 @@
+"""The PID-type position/force law of the thesis (3.6)-(3.9) with local surface estimation.
+
+    tau = -Q(q) {k_p dq~ + k_v dq~' + k_i int dq~} - J_phi^T (lambda_d - k_F dF)     (3.6)
+    dq~ = q - q_d (3.7),  d lambda = lambda - lambda_d (3.8),  dF = int d lambda (3.9)
+
+J_phi = (f_e^T/||f_e||) J(q) (3.5) comes from the measured force; q_d lies on the local tangent
+line through the delayed measured point x(t - tau) (5.1, spec 3.2 item 2) and is rebuilt every
+sample. Progress references:
+- "x" (the thesis's plane runs): x_d from the task, y_d on the local line (spec 3.2).
+- "angle" (circle runs): theta_d is the direction of the outward normal, which the force measures
+  (theta_n = atan2(n_y, n_x)), so the desired point is the delayed point moved along the local
+  tangent by ``arc_radius`` (theta_d - theta_n) — a local law needing no surface parameters
+  (``arc_radius`` is a nominal curvature radius, a gain; the loop closes on the measured normal).
+Orientation phi_d = atan2(-n_y, -n_x) (5.2, tool into the surface).
+
+Integrators are pre-loaded at reset (spec 8): k_i int dq~ = -g(q0) and k_F dF = J_phi g/(J_phi
+J_phi^T), so the first torque is the static g - J_phi^T lambda_d and no force spike appears.
+A lost contact (||f_e|| below ``min_force``) hands over to :class:`ContactRecovery`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..models.projections import projections
+from .base import Policy, torque_to_action
+from .free_motion import FreeMotionLaw
+from .local_surface import LocalSurfaceEstimator
+
+
+class ContactRecovery:
+    """Return to the last contact point along the last normal with paper 002's free-motion law
+    (PD or Pascal in Jacobian-transpose form), tool held at the last orientation."""
+
+    def __init__(self, model, kp, kv, law="pd", depth=0.005):
+        self.law = FreeMotionLaw(model, kp, kv, law=law)
+        self.depth = float(depth)
+        self.point = None
+        self.normal = None
+        self.phi = 0.0
+
+    def remember(self, point, normal, phi):
+        self.point, self.normal, self.phi = np.array(point, float), np.array(normal, float), phi
+
+    def torque(self, q, dq):
+        target = FreeMotionLaw.retreat_target(self.point, self.normal, self.depth)
+        return self.law.torque(q, dq, np.array([target[0], target[1], self.phi]))
+
+
+def local_desired(progress, ref, point, normal, arc_radius):
+    """Desired (x, y, phi) and (x', y', 0) on the local line through ``point`` with ``normal``."""
+    n = normal
+    phi_d = np.arctan2(-n[1], -n[0])  # (5.2)
+    if progress == "x":
+        slope = -n[0] / n[1]  # the local line (5.1): n^T (x - x(t - tau)) = 0
+        xd = np.array([ref[0], point[1] + slope * (ref[0] - point[0]), phi_d])
+        vd = np.array([ref[1], slope * ref[1], 0.0])
+    else:
+        tangent = np.array([-n[1], n[0]])  # direction of increasing theta
+        err = np.angle(np.exp(1j * (ref[0] - np.arctan2(n[1], n[0]))))
+        xy = point + tangent * arc_radius * err
+        xd = np.array([xy[0], xy[1], phi_d])
+        v = tangent * arc_radius * ref[1]
+        vd = np.array([v[0], v[1], 0.0])
+    return xd, vd
+
+
+class SurfacePIDLocal(Policy):
+    """(3.6)-(3.9) with (3.2)/(3.5) local estimation; gains chosen as explained in the module
+    README section of the report: k_v below the discrete-time limit of the rigid arm at T = 4 ms,
+    k_p and k_i from k_p^2 >= 4 k_v k_i (Theorem 3.1), k_F for a ~0.1 s force-integral time."""
+
+    default_gains = {
+        "kp": 1500.0,
+        "kv": 40.0,
+        "ki": 10000.0,
+        "kF": 10.0,
+        "arc_radius": 0.3,
+        "recovery_kp": 3000.0,
+        "recovery_kv": 150.0,
+        "min_force": 0.5,
+    }
+    gain_ranges = {
+        "kp": (0.0, 2e4),
+        "kv": (0.0, 500.0),
+        "ki": (0.0, 1e5),
+        "kF": (0.0, 200.0),
+        "arc_radius": (0.01, 2.0),
+        "recovery_kp": (0.0, 2e4),
+        "recovery_kv": (0.0, 2e3),
+        "min_force": (1e-6, 20.0),
+    }
+
+    def _reset(self, ctx):
+        g = self.gains
+        self.model = ctx["model"]
+        self.dt = ctx["dt"]
+        self.limit = ctx["torque_limit"]
+        self.progress = ctx["progress"]
+        self.estimator = LocalSurfaceEstimator(ctx["delay_steps"], g["min_force"])
+        self.estimator.reset(ctx["start_point"])
+        kp_c = np.array([g["recovery_kp"], g["recovery_kp"], 0.05 * g["recovery_kp"]])
+        kv_c = np.array([g["recovery_kv"], g["recovery_kv"], 0.05 * g["recovery_kv"]])
+        self.recovery = ContactRecovery(self.model, kp_c, kv_c)
+        self.int_q = None  # pre-loaded at the first contact sample
+        self.dF = 0.0
+        self.recovering = False
+
+    def _preload(self, q, J_phi):
+        """Integrator states that make the first torque g(q) - J_phi^T lambda_d (spec 8)."""
+        grav = self.model.gravity(q)
+        self.int_q = -grav / self.gains["ki"] if self.gains["ki"] > 0 else np.zeros(3)
+        jj = float(J_phi[0] @ J_phi[0])
+        self.dF = float(J_phi[0] @ grav) / jj / self.gains["kF"] if self.gains["kF"] > 0 else 0.0
+
+    def act(self, obs):
+        g = self.gains
+        q, dq, f = obs["q"], obs["dq"], obs["force"]
+        x = self.model.fk(q)
+        normal, contact = self.estimator.update(x[:2], f)
+        if normal is None or not contact:
+            if normal is None:  # never touched: hold with gravity compensation
+                return torque_to_action(self.model.gravity(q), self.limit)
+            self.recovering = True
+            return torque_to_action(self.recovery.torque(q, dq), self.limit)
+        lam = float(np.linalg.norm(f))
+        lam_d = float(obs["force_ref"][0])
+        J = self.model.jacobian(q)
+        J_phi = self.estimator.joint_gradient(J[:2])  # (3.5)
+        _, _, Q = projections(J_phi)
+        if self.int_q is None or self.recovering:
+            self._preload(q, J_phi)
+            self.recovering = False
+        xd, vd = local_desired(
+            self.progress, obs["progress_ref"], self.estimator.delayed_point, normal,
+            g["arc_radius"],
+        )  # fmt: skip
+        q_d = self.model.ik(xd)
+        dq_d = np.linalg.solve(self.model.jacobian(q_d), vd)
+        e, de = q - q_d, dq - dq_d  # (3.7)
+        tau = -Q @ (g["kp"] * e + g["kv"] * de + g["ki"] * self.int_q) - J_phi[0] * (
+            lam_d - g["kF"] * self.dF
+        )  # (3.6)
+        self.int_q = self.int_q + self.dt * e
+        self.dF += self.dt * (lam - lam_d)  # (3.8)-(3.9)
+        self.recovery.remember(x[:2], normal, xd[2])
+        return torque_to_action(tau, self.limit)
+
+
+def make_pid_local(env, **gains):
+    return SurfacePIDLocal(env, **gains)

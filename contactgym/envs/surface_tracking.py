@@ -1,0 +1,649 @@
+"""SurfaceTracking-v0: position/force tracking on an unknown surface (thesis ch. 3 and 5).
+
+## Description
+The thesis's planar CRS A465 (joints 2, 3 and 5, renamed 1-3; robot ``a465_planar``) moves in a
+vertical plane with gravity along -y. Its 1 cm ball tip rests on a rigid surface body (a line or a
+circle of the x-y plane, extruded along z) and must slide along it following a desired
+*tangential progress* while pressing with a desired normal force lambda_d(t). The surface itself is
+unknown to the controller: the task states the progress reference (the x-profile of the thesis's
+plane runs, or the arc parameter theta of its circle run), lambda_d(t) and the one known surface
+point where the tip starts (thesis Assumption 3.1).
+
+| scenario | surface (true) | progress | lambda_d (N) | T | duration |
+|---|---|---|---|---|---|
+| ``plane60`` (§5.1.1, E1) | line at 60 deg through (0.482, 0.154) | x: +3 cm quintic, t_f = 8 s | 30 + 10 sin(0.75 t) | 4 ms | 12 s |
+| ``plane80`` (§5.2.1a, S1) | normal (-sin 79.76, cos 79.76) through (0.484, 0.344) | x: +2 cm, t_f = 8 s | 50 + 15 sin(2 pi t/8), then 50 | 3 ms | 12 s |
+| ``circle`` (§5.2.1b, S2) | R = 0.28, centre (0.3, 0) | theta: 46 -> 135 deg, t_f = 10 s | 50 + 15 sin(2 pi t/10), then 50 | 3 ms | 14 s |
+| ``random`` | drawn (see :func:`random_surface_distribution`) | as plane / circle, t_f = 8 s | 50 + 15 sin(2 pi t/8), then 50 | 3 ms | 10 s |
+
+``plane60`` uses the differencing delay tau = T = 4 ms of the local estimate (controller context
+``delay_steps``). The initial estimates handed to the adaptive baseline are the thesis's
+(plane80: normal (-sin 60, cos 60); circle: R^ = 0.32, h^ = 0.22); ``plane60`` has none in the
+thesis and gets a 45 deg line through the start point.
+
+An explicit surface replaces the scenario's: ``options={"surface": {"kind": "plane", "point":
+[x0, y0], "angle_deg": a}}`` (optional ``"travel"`` in m along x, default 0.02, and
+``"estimate_angle_deg"``, default a - 15) or ``{"kind": "circle", "center": [h, k], "radius": R,
+"start_deg": a}`` (optional ``"travel_deg"``, default 40, and ``"estimate_radius"``, default 1.1 R;
+the estimated circle passes through the start point with the known centre height k), with the
+``random`` task defaults. The circle reference starts at the start point's angle on the estimated
+circle, except in ``circle``, which follows the thesis literally (theta_d(0) = 46 deg although the
+start point lies at 53.5 deg on the estimated circle, spec 7.12).
+
+## Action Space
+``Box(-1, 1, (3,), float32)``: joint torques normalised by the torque limits (250, 150, 40) N m of
+the A465 table (``controller_context()["torque_limit"]``); out-of-range actions are clipped,
+NaN/inf or a wrong shape raise ``ValueError``.
+
+## Observation Space
+``Dict`` of float64 boxes (the true surface never appears in it):
+
+| key | shape | meaning |
+|---|---|---|
+| ``q``, ``dq`` | (3,) | joint positions (rad) and velocities (rad/s) |
+| ``force`` | (2,) | measured contact force on the tip, base frame (N), with the optional noise |
+| ``pose`` | (3,) | tip centre x, y (m) and tool angle phi (rad) |
+| ``progress_ref`` | (3,) | desired progress p_d, dp_d/dt, d2p_d/dt2 (x in m, or theta in rad) |
+| ``force_ref`` | (2,) | lambda_d (N) and d lambda_d/dt (N/s) |
+| ``time`` | (1,) | episode time (s) |
+
+## Rewards
+``r = -(w_p (e_p / 1 cm)^2 + w_o (e_phi / 5 deg)^2 + w_f (e_lambda / 10 N)^2) - 10 [no contact]``
+with (w_p, w_o, w_f) = (1, 0.2, 1): e_p is the distance of the tip from the desired point on the
+true surface, e_phi the tool angle error relative to the true normal, e_lambda = lambda - lambda_d.
+
+## Starting State
+The tip centre rests on the true surface at the start point (at Bullet's 1e-5 m slop depth), the tool pointing into the surface
+(phi = atan2(-n_y, -n_x)), elbow up, at rest. Before t = 0 the env holds the arm for 5 physics
+steps with the static torque g(q0) - J_phi^T lambda_d(0) (true surface), so the first observation
+already carries the contact force lambda_d(0) (the clock then restarts at 0).
+
+## Episode End
+Truncated at the scenario's duration. Terminated when the tip leaves the surface by more than
+``max_separation`` (5 cm, phi > 0.05) or on instability (non-finite state or penetration
+> 1 cm, ``info["unstable"]``).
+
+## Arguments
+``gymnasium.make("contactgym/SurfaceTracking-v0", friction=0.0, force_noise=None,
+max_separation=0.05, render_mode=None, physics=None)``: ``friction`` the Coulomb coefficient of
+the surface body (the tip's is 1, PyBullet multiplies them); ``force_noise`` a dict of
+:class:`~contactgym.sim.ForceNoise` fields (``sigma``, ``bias_std``, ``bias``). Reset options:
+``scenario`` and ``surface`` (above).
+
+## Physics
+PyBullet, rigid contact (no contact stiffness, Bullet's 1e-5 m slop), physics step dt = 1 ms,
+the control period T of the scenario is an integer number of physics steps (3 or 4, torque held),
+10 solver iterations, gravity (0, -9.81, 0), restitution 0, link damping zeroed, URDF joint
+damping (2.6, 2.5, 1.5) N m s/rad; the rigid arm (no motor model). The surface body is offset by
+the tip radius, so phi(tip centre) = 0 at contact. ``info["contact_force"]`` and the metrics use
+the summed normal force of ``getContactPoints`` (the force the tip feels, checked in the tests);
+the observed ``force`` is the total contact force (normal + friction) plus the sensor noise.
+
+## Version History
+- v0: initial release.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from gymnasium import spaces
+
+from .. import metrics as M
+from ..models.arms import A465_PLANAR, PlanarA465Model
+from ..models.constraints import Circle, Plane, surface_from_dict
+from ..models.trajectories import quintic, sine_force
+from ..sim import ContactParameters, ContactSensor, ForceNoise, PhysicsSettings, Robot
+from ..sim import build_surface
+from .base import ContactEnv, torque_action_space, vector_box
+
+TIP_RADIUS = A465_PLANAR["tip_radius"]
+
+
+@dataclass(frozen=True)
+class Task:
+    """A scenario fully stated: the true surface (env only) and what the controller is told."""
+
+    name: str
+    surface: object  # Plane or Circle (true)
+    start: np.ndarray  # known start point on the surface (2,)
+    progress: str  # "x" or "angle"
+    p0: float  # progress at t = 0 (x in m, or theta in rad)
+    p1: float  # progress at t_f
+    t_f: float
+    duration: float
+    force_mean: float
+    force_amp: float
+    force_omega: float
+    force_t_end: float | None
+    control_dt: float
+    delay_steps: int
+    estimate: np.ndarray  # initial theta_S^ for the adaptive baseline
+    known_k: float = 0.0  # the circle's known centre height (thesis: 0)
+
+    def progress_ref(self, t):
+        s, ds, dds = quintic(t, 0.0, self.t_f)
+        d = self.p1 - self.p0
+        return np.array([self.p0 + s * d, ds * d, dds * d])
+
+    def force_ref(self, t):
+        lam, dlam = sine_force(
+            t, self.force_mean, self.force_amp, self.force_omega, self.force_t_end
+        )
+        return np.array([lam, dlam])
+
+    def desired_point(self, p):
+        """The desired point on the TRUE surface for progress p (metrics and reward only)."""
+        if self.progress == "x":
+            n, x0 = self.surface.normal, self.surface.point
+            return np.array([p, x0[1] - n[0] / n[1] * (p - x0[0])])
+        return self.surface.point_at(np.rad2deg(p))
+
+
+def _circle_through(point, radius, k, center_x_near):
+    """Circle of given radius with centre height k through ``point`` (centre nearest a guess)."""
+    dy = point[1] - k
+    if radius <= abs(dy):
+        raise ValueError("estimated circle radius too small to pass through the start point")
+    dx = np.sqrt(radius**2 - dy**2)
+    hs = np.array([point[0] - dx, point[0] + dx])
+    h = hs[np.argmin(np.abs(hs - center_x_near))]
+    return Circle(np.array([h, k]), radius)
+
+
+def _angle_on(circle, point):
+    d = np.asarray(point, float) - circle.center
+    return float(np.arctan2(d[1], d[0]))
+
+
+def _plane_task(name, point, angle_deg, travel, est_angle_deg, **kw):
+    surf = Plane.from_angle(point, angle_deg)
+    est = Plane.from_angle(point, est_angle_deg).normal
+    p = np.asarray(point, float)
+    return Task(name, surf, p, "x", p[0], p[0] + travel, estimate=est, known_k=0.0, **kw)
+
+
+def _circle_task(name, center, radius, start_deg, travel_deg, est_radius, ref_start_deg=None, **kw):
+    surf = Circle(np.asarray(center, float), radius)
+    start = surf.point_at(start_deg)
+    est = _circle_through(start, est_radius, surf.center[1], surf.center[0])
+    th0 = np.deg2rad(ref_start_deg) if ref_start_deg is not None else _angle_on(est, start)
+    return Task(
+        name,
+        surf,
+        start,
+        "angle",
+        th0,
+        th0 + np.deg2rad(travel_deg),
+        estimate=np.array([1.0 / est.radius, est.center[0] / est.radius]),
+        known_k=float(surf.center[1]),
+        **kw,
+    )
+
+
+_S1_FORCE = dict(force_mean=50.0, force_amp=15.0)
+_RANDOM_DEFAULTS = dict(
+    t_f=8.0,
+    duration=10.0,
+    force_omega=2 * np.pi / 8.0,
+    force_t_end=8.0,
+    control_dt=0.003,
+    delay_steps=1,
+    **_S1_FORCE,
+)
+
+
+def _thesis_circle_start():
+    """The intersection of the true circle (0.3, 0; 0.28) and the estimate (0.22, 0; 0.32)."""
+    h, R, he, Re = 0.3, 0.28, 0.22, 0.32
+    x = (Re**2 - R**2 + h**2 - he**2) / (2 * (h - he))
+    y = np.sqrt(R**2 - (x - h) ** 2)
+    return np.rad2deg(np.arctan2(y, x - h))
+
+
+def scenario_task(name: str) -> Task:
+    """The thesis's runs (spec §5) as tasks; see the module docstring's table."""
+    if name == "plane60":
+        return _plane_task(
+            name, (0.482, 0.154), 60.0, 0.03, 45.0,
+            t_f=8.0, duration=12.0, force_mean=30.0, force_amp=10.0, force_omega=0.75,
+            force_t_end=None, control_dt=0.004, delay_steps=1,
+        )  # fmt: skip
+    if name == "plane80":
+        return _plane_task(
+            name, (0.484, 0.344), 79.76, 0.02, 60.0,
+            t_f=8.0, duration=12.0, force_omega=2 * np.pi / 8.0, force_t_end=8.0,
+            control_dt=0.003, delay_steps=1, **_S1_FORCE,
+        )  # fmt: skip
+    if name == "circle":
+        return _circle_task(
+            name, (0.3, 0.0), 0.28, _thesis_circle_start(), 135.0 - 46.0, 0.32,
+            ref_start_deg=46.0, t_f=10.0, duration=14.0, force_omega=2 * np.pi / 10.0,
+            force_t_end=10.0, control_dt=0.003, delay_steps=1, **_S1_FORCE,
+        )  # fmt: skip
+    raise ValueError(f"unknown scenario {name!r}; expected one of {SCENARIOS}")
+
+
+SCENARIOS = ("plane60", "plane80", "circle", "random")
+
+
+def random_surface_distribution() -> dict:
+    """The documented ranges the ``random`` scenario draws from (uniform in each)."""
+    return {
+        "kind": {"plane": 0.5, "circle": 0.5},
+        "plane": {
+            "point_x": (0.42, 0.52),
+            "point_y": (0.10, 0.34),
+            "angle_deg": (-20.0, 75.0),
+            "travel": (0.015, 0.03),
+            "travel_sign": (-1, 1),
+            "estimate_offset_deg": (10.0, 20.0),
+            "estimate_offset_sign": (-1, 1),
+        },
+        "circle": {
+            "radius": (0.22, 0.34),
+            "center_x": (0.2, 0.35),
+            "start_deg": (50.0, 80.0),
+            "travel_deg": (25.0, 45.0),
+            "estimate_radius_factor": (1.05, 1.15),
+        },
+        "checks": "the whole path reachable elbow-up with |sin q2| >= 0.25 (away from the "
+        "singularity q2 = 0); otherwise redrawn",
+    }
+
+
+def _path_ok(task: Task, model: PlanarA465Model) -> bool:
+    for p in np.linspace(task.p0, task.p1, 15):
+        for x in (task.desired_point(p),):
+            n = task.surface.grad(x)
+            try:
+                q = model.ik(np.array([x[0], x[1], np.arctan2(-n[1], -n[0])]))
+            except ValueError:
+                return False
+            if abs(np.sin(q[1])) < 0.25:
+                return False
+    # the estimated surface's path must be reachable too (the adaptive law plans on it)
+    return True
+
+
+def draw_random_task(rng: np.random.Generator, model: PlanarA465Model) -> Task:
+    dist = random_surface_distribution()
+    for _ in range(200):
+        if rng.uniform() < dist["kind"]["plane"]:
+            d = dist["plane"]
+            a = rng.uniform(*d["angle_deg"])
+            off = rng.uniform(*d["estimate_offset_deg"]) * rng.choice(d["estimate_offset_sign"])
+            task = _plane_task(
+                "random",
+                (rng.uniform(*d["point_x"]), rng.uniform(*d["point_y"])),
+                a,
+                rng.uniform(*d["travel"]) * rng.choice(d["travel_sign"]),
+                a + off,
+                **_RANDOM_DEFAULTS,
+            )
+        else:
+            d = dist["circle"]
+            R = rng.uniform(*d["radius"])
+            task = _circle_task(
+                "random",
+                (rng.uniform(*d["center_x"]), 0.0),
+                R,
+                rng.uniform(*d["start_deg"]),
+                rng.uniform(*d["travel_deg"]),
+                R * rng.uniform(*d["estimate_radius_factor"]),
+                **_RANDOM_DEFAULTS,
+            )
+        if _path_ok(task, model):
+            return task
+    raise RuntimeError("could not draw a reachable random surface")  # pragma: no cover
+
+
+def task_from_surface(d: dict) -> Task:
+    """An explicit surface with the random-task defaults (module docstring); ValueError if bad."""
+    if not isinstance(d, dict):
+        raise ValueError(f"surface must be a dict, got {type(d).__name__}")
+    kind = d.get("kind")
+    allowed = {
+        "plane": {"kind", "point", "angle_deg", "travel", "estimate_angle_deg"},
+        "circle": {"kind", "center", "radius", "start_deg", "travel_deg", "estimate_radius"},
+    }
+    if kind not in allowed:
+        raise ValueError(f"surface kind must be 'plane' or 'circle', got {kind!r}")
+    unknown = set(d) - allowed[kind]
+    if unknown:
+        raise ValueError(
+            f"unknown {kind} surface keys {sorted(unknown)}; valid {sorted(allowed[kind])}"
+        )
+    need = {"plane": ("point", "angle_deg"), "circle": ("center", "radius", "start_deg")}[kind]
+    for key in need:
+        if key not in d:
+            raise ValueError(f"{kind} surface is missing the key {key!r}")
+    surf = surface_from_dict(
+        {k: d[k] for k in d if k in ("kind", "point", "angle_deg", "center", "radius")}
+    )
+
+    def num(key, default):
+        v = d.get(key, default)
+        try:
+            v = float(v)
+        except (TypeError, ValueError):
+            raise ValueError(f"surface {key!r} must be a number, got {v!r}") from None
+        if not np.isfinite(v):
+            raise ValueError(f"surface {key!r} must be finite, got {v!r}")
+        return v
+
+    if kind == "plane":
+        a = num("angle_deg", None)
+        if abs(np.cos(np.deg2rad(a))) < 0.1:
+            raise ValueError("plane angle too close to vertical: the x-progress is undefined")
+        task = _plane_task(
+            "surface", surf.point, a, num("travel", 0.02), num("estimate_angle_deg", a - 15.0),
+            **_RANDOM_DEFAULTS,
+        )  # fmt: skip
+    else:
+        R = surf.radius
+        if R <= TIP_RADIUS:
+            raise ValueError("circle radius must exceed the tip radius")
+        task = _circle_task(
+            "surface", surf.center, R, num("start_deg", None), num("travel_deg", 40.0),
+            num("estimate_radius", 1.1 * R), **_RANDOM_DEFAULTS,
+        )  # fmt: skip
+    if not _path_ok(task, PlanarA465Model()):
+        raise ValueError(f"surface {d!r}: the path is out of reach or too close to a singularity")
+    return task
+
+
+class SurfaceTrackingEnv(ContactEnv):
+    __doc__ = __doc__
+
+    physics = PhysicsSettings(dt=1e-3, steps_per_control=3, gravity=(0.0, -9.81, 0.0))
+    baselines = {
+        "pid_local": "contactgym.controllers.surface_pid:make_pid_local",
+        "adaptive": "contactgym.controllers.surface_adaptive:make_adaptive",
+    }
+    reset_option_keys = frozenset({"scenario", "surface"})
+    max_penetration = 0.01
+    camera = {"eye": (0.35, 0.25, 1.3), "target": (0.35, 0.25, 0.0), "up": (0.0, 1.0, 0.0)}
+
+    def __init__(
+        self,
+        friction: float = 0.0,
+        force_noise: dict | None = None,
+        max_separation: float = 0.05,
+        render_mode: str | None = None,
+        physics: dict | None = None,
+    ):
+        super().__init__(render_mode=render_mode, physics=physics)
+        if not (np.isfinite(friction) and friction >= 0):
+            raise ValueError(f"friction must be a finite number >= 0, got {friction!r}")
+        if not (np.isfinite(max_separation) and max_separation > 0):
+            raise ValueError(f"max_separation must be positive, got {max_separation!r}")
+        if force_noise is not None and not isinstance(force_noise, dict):
+            raise ValueError(
+                f"force_noise must be a dict of ForceNoise fields, got {force_noise!r}"
+            )
+        try:
+            self.noise = ForceNoise(**(force_noise or {}))
+        except TypeError as e:
+            raise ValueError(f"bad force_noise {force_noise!r}: {e}") from None
+        self.friction = float(friction)
+        self.max_separation = float(max_separation)
+        self.model = PlanarA465Model()
+        self.action_space = torque_action_space(3)
+        self.observation_space = spaces.Dict(
+            {
+                "q": vector_box(3),
+                "dq": vector_box(3),
+                "force": vector_box(2),
+                "pose": vector_box(3),
+                "progress_ref": vector_box(3),
+                "force_ref": vector_box(2),
+                "time": vector_box(1),
+            }
+        )
+        self.task: Task | None = None
+        self.episode_log: dict = {}
+
+    # ------------------------------------------------------------------ build
+    def _build(self, options):
+        if "surface" in options and "scenario" in options:
+            raise ValueError("give either 'scenario' or 'surface', not both")
+        if "surface" in options:
+            task = task_from_surface(options["surface"])
+        else:
+            name = options.get("scenario", "plane80")
+            if name not in SCENARIOS:
+                raise ValueError(f"unknown scenario {name!r}; expected one of {SCENARIOS}")
+            task = (
+                draw_random_task(self.np_random, self.model)
+                if name == "random"
+                else scenario_task(name)
+            )
+        k = round(task.control_dt / self.settings.dt)
+        if k < 1 or abs(k * self.settings.dt - task.control_dt) > 1e-12:
+            raise ValueError(
+                f"physics dt {self.settings.dt} must divide the control period {task.control_dt}"
+            )
+        self.task = task
+        w = self.world
+        w.settings = self.settings.with_(steps_per_control=int(k))
+        n0 = task.surface.grad(task.start)
+        # the tip rests at Bullet's slop depth, where a rigid contact is at equilibrium
+        p0 = task.start - self.settings.contact_slop * n0
+        q0 = self.model.ik(np.array([p0[0], p0[1], np.arctan2(-n0[1], -n0[0])]))
+        self.robot = Robot(w, "a465_planar", q0=q0, tip_friction=1.0 if self.friction > 0 else 0.0)
+        self.body = build_surface(
+            w, task.surface, TIP_RADIUS, ContactParameters(lateral_friction=self.friction), size=0.6
+        )
+        self.sensor = ContactSensor(w, self.robot.body, self.robot.tip_link, self.body)
+        self.bias = self.noise.draw_bias(self.np_random, 2)
+        # pre-load: hold the arm with the static torque that presses lambda_d(0) (Starting State)
+        J_phi = n0 @ self.model.jacobian(q0)[:2]
+        self.robot.set_torques(self.model.gravity(q0) - J_phi * task.force_ref(0.0)[0])
+        w.step(5)
+        w.time, w.physics_steps = 0.0, 0
+        self._estimates = []
+        self._log = {k: [] for k in _LOG_KEYS}
+        self._reading = self.sensor.read()
+        self._after_step(None, initial=True)
+
+    def controller_context(self) -> dict:
+        t = self.task
+        return {
+            "model": PlanarA465Model(),
+            "dt": self.world.settings.control_dt,
+            "torque_limit": self.model.torque_limit.copy(),
+            "tip_radius": TIP_RADIUS,
+            "start_point": t.start.copy(),  # Assumption 3.1
+            "progress": t.progress,  # "x" (plane runs) or "angle" (circle runs)
+            "surface_kind": t.surface.kind,  # the parametrisation is known, not its parameters
+            "initial_estimate": t.estimate.copy(),  # theta_S^(0) for the adaptive law
+            "known_offset": t.known_k,  # circle centre height (known, thesis 5.12)
+            "delay_steps": t.delay_steps,
+            "report_estimate": self._estimates.append,  # write-only: logs theta_S^ per step
+        }
+
+    # ------------------------------------------------------------------ steps
+    def _apply_action(self, a):
+        self.robot.set_torques(a * self.model.torque_limit)
+
+    def _observe(self):
+        q, dq = self.robot.state()
+        self._reading = self.sensor.read()
+        f = self._reading.force[:2]
+        if self.noise.active:
+            f = self.noise.apply(f, self.bias, self.np_random)
+        t = self.world.time
+        return {
+            "q": q,
+            "dq": dq,
+            "force": np.asarray(f, float),
+            "pose": self.model.fk(q),
+            "progress_ref": self.task.progress_ref(t),
+            "force_ref": self.task.force_ref(t),
+            "time": np.array([t]),
+        }
+
+    def _errors(self, q):
+        """(desired point on the true surface, position error, orientation error, lambda)."""
+        x = self.model.fk(q)
+        t = self.world.time
+        p = self.task.progress_ref(t)[0]
+        xd = self.task.desired_point(p)
+        n = self.task.surface.grad(self.task.surface.project(x[:2]))
+        phi_true = np.arctan2(-n[1], -n[0])
+        e_phi = float(np.angle(np.exp(1j * (x[2] - phi_true))))
+        return x, xd, float(np.linalg.norm(x[:2] - xd)), e_phi, phi_true
+
+    def _after_step(self, obs, initial=False):
+        q, _ = self.robot.state()
+        x, xd, e_p, e_phi, phi_true = self._errors(q)
+        L = self._log
+        L["t"].append(self.world.time)
+        L["x"].append(x)
+        L["x_des"].append(xd)
+        L["phi_des"].append(phi_true)
+        L["pos_err"].append(e_p)
+        L["orient_err"].append(e_phi)
+        L["lam"].append(self._reading.normal_force)
+        L["lam_d"].append(self.task.force_ref(self.world.time)[0])
+        L["in_contact"].append(self._reading.in_contact)
+        L["phi_surface"].append(self.task.surface.phi(x[:2]))
+        L["tau"].append(self.robot.torques)
+
+    def _reward(self, obs):
+        L = self._log
+        r = (L["pos_err"][-1] / 0.01) ** 2
+        r += 0.2 * (L["orient_err"][-1] / np.deg2rad(5.0)) ** 2
+        r += ((L["lam"][-1] - L["lam_d"][-1]) / 10.0) ** 2
+        return -r - (0.0 if L["in_contact"][-1] else 10.0)
+
+    def _task_done(self):
+        if self._log["phi_surface"][-1] > self.max_separation:
+            return True, False
+        return False, self.world.time >= self.task.duration - 1e-9
+
+    def _contact_info(self):
+        return bool(self._reading.in_contact), float(self._reading.normal_force)
+
+    def _penetration(self):
+        return float(self._reading.penetration)
+
+    # ---------------------------------------------------------------- metrics
+    def _build_episode_log(self):
+        log = {k: np.asarray(v, float) for k, v in self._log.items()}
+        log["in_contact"] = np.asarray(self._log["in_contact"], bool)
+        theta = self.task.surface.theta
+        log["theta_true"] = theta
+        if self._estimates:
+            est = np.asarray(self._estimates, float)
+            # estimates are reported once per control step, aligned with t[1:]
+            log["theta_hat"] = est
+            log["t_theta"] = log["t"][: len(est)]
+            log["param_err"] = np.linalg.norm(est - theta, axis=1) / np.linalg.norm(theta)
+        return log
+
+    def _is_success(self):
+        return False  # decided at the end (episode_metrics["success"])
+
+    def _episode_metrics(self, unstable):
+        log = self._build_episode_log()
+        self.episode_log = log
+        t = log["t"]
+        lam, lam_d = log["lam"], log["lam_d"]
+        m = {
+            "pos_err_max_mm": 1e3 * M.max_abs(log["pos_err"]),
+            "pos_err_final_mm": 1e3 * M.max_abs(M.tail(log["pos_err"])),
+            "orient_err_max_deg": float(np.rad2deg(M.max_abs(log["orient_err"]))),
+            "orient_err_final_deg": float(np.rad2deg(M.max_abs(M.tail(log["orient_err"])))),
+            "force_err_final_N": M.max_abs(M.tail(lam - lam_d)),
+            "force_err_max_N": M.max_abs(lam - lam_d),
+            "force_overshoot_pct": M.overshoot_pct(lam, lam_d),
+            "contact_losses": M.contact_losses(log["in_contact"]),
+            "param_conv_time_s": float("nan"),
+            "duration_s": float(t[-1]),
+            "unstable": bool(unstable),
+        }
+        if "param_err" in log:
+            m["param_conv_time_s"] = M.convergence_time(log["t_theta"], log["param_err"], 0.01)
+            m["param_err_final"] = float(log["param_err"][-1])
+        complete = t[-1] >= self.task.duration - 1e-9
+        m["success"] = bool(
+            complete
+            and not unstable
+            and m["contact_losses"] == 0
+            and m["force_err_final_N"] < 2.0
+            and m["pos_err_final_mm"] < 2.0
+        )
+        return m
+
+
+_LOG_KEYS = (
+    "t", "x", "x_des", "phi_des", "pos_err", "orient_err", "lam", "lam_d", "in_contact",
+    "phi_surface", "tau",
+)  # fmt: skip
+
+
+# --------------------------------------------------------------- evaluation contract
+THESIS = {
+    "plane60": {
+        "pos_err_max_mm": 1.095,
+        "orient_err_max_deg": 1.67,
+        "force_overshoot_pct": 66.0,
+        "force_err_final_N": 5.0,
+        "contact_losses": 0,
+    },
+    "plane80": {
+        "pos_err_max_mm": 3.0,
+        "pos_err_final_mm": "< 1",
+        "orient_err_final_deg": "< 0.5",
+        "force_overshoot_pct": 46.0,
+        "force_err_final_N": "< 1",
+        "param_conv_time_s": 2.0,
+        "contact_losses": 0,
+    },
+    "circle": {
+        "pos_err_max_mm": 50.0,
+        "pos_err_final_mm": "< 1",
+        "orient_err_final_deg": "< 0.5",
+        "force_overshoot_pct": 30.0,
+        "force_err_final_N": "< 1",
+        "param_conv_time_s": 3.0,
+        "contact_losses": 0,
+    },
+    "random": {"contact_losses": 0, "force_err_final_N": "< 2 (our bar)"},
+}
+
+
+def evaluation_cases(quick: bool = False) -> list[dict]:
+    """The thesis's runs with the baseline it used, plus the random surfaces for both laws."""
+    cases = [
+        {"scenario": "plane60", "baseline": "pid_local"},
+        {"scenario": "plane80", "baseline": "adaptive"},
+        {"scenario": "circle", "baseline": "adaptive"},
+    ]
+    out = []
+    for c in cases:
+        out.append(
+            {
+                **c,
+                "env_kwargs": {},
+                "reset_options": {"scenario": c["scenario"]},
+                "seeds": [0],
+                "paper": THESIS[c["scenario"]],
+            }
+        )
+    if not quick:
+        for baseline in ("pid_local", "adaptive"):
+            out.append(
+                {
+                    "scenario": "random",
+                    "baseline": baseline,
+                    "env_kwargs": {},
+                    "reset_options": {"scenario": "random"},
+                    "seeds": list(range(20)),
+                    "paper": THESIS["random"],
+                }
+            )
+    return out
