@@ -26,9 +26,12 @@ An explicit surface replaces the scenario's: ``options={"surface": {"kind": "pla
 ``"estimate_angle_deg"``, default a - 15) or ``{"kind": "circle", "center": [h, k], "radius": R,
 "start_deg": a}`` (optional ``"travel_deg"``, default 40, and ``"estimate_radius"``, default 1.1 R;
 the estimated circle passes through the start point with the known centre height k), with the
-``random`` task defaults. The circle reference starts at the start point's angle on the estimated
-circle, except in ``circle``, which follows the thesis literally (theta_d(0) = 46 deg although the
-start point lies at 53.5 deg on the estimated circle, spec 7.12).
+``random`` task defaults. theta is the polar angle about the true centre (the desired point on the
+true surface is the true circle at theta_d; the adaptive law places it on its estimated circle,
+thesis 5.15-5.16). The circle reference starts at the start point's angle, except in ``circle``,
+which follows the thesis literally: theta_d(0) = 46 deg while the tip starts at the intersection
+of the true and estimated circles, 66.8 deg on the true circle (53.5 deg on the estimate; spec
+7.12), i.e. 10 cm of arc from the desired point.
 
 ## Action Space
 ``Box(-1, 1, (3,), float32)``: joint torques normalised by the torque limits (250, 150, 40) N m of
@@ -92,7 +95,7 @@ from gymnasium import spaces
 
 from .. import metrics as M
 from ..models.arms import A465_PLANAR, PlanarA465Model
-from ..models.constraints import Circle, Plane, surface_from_dict
+from ..models.constraints import Circle, Plane, Sphere, surface_from_dict
 from ..models.trajectories import quintic, sine_force
 from ..sim import ContactParameters, ContactSensor, ForceNoise, PhysicsSettings, Robot
 from ..sim import build_surface
@@ -168,7 +171,7 @@ def _circle_task(name, center, radius, start_deg, travel_deg, est_radius, ref_st
     surf = Circle(np.asarray(center, float), radius)
     start = surf.point_at(start_deg)
     est = _circle_through(start, est_radius, surf.center[1], surf.center[0])
-    th0 = np.deg2rad(ref_start_deg) if ref_start_deg is not None else _angle_on(est, start)
+    th0 = np.deg2rad(ref_start_deg if ref_start_deg is not None else start_deg)
     return Task(
         name,
         surf,
@@ -433,8 +436,14 @@ class SurfaceTrackingEnv(ContactEnv):
         p0 = task.start - self.settings.contact_slop * n0
         q0 = self.model.ik(np.array([p0[0], p0[1], np.arctan2(-n0[1], -n0[0])]))
         self.robot = Robot(w, "a465_planar", q0=q0, tip_friction=1.0 if self.friction > 0 else 0.0)
+        body_shape = task.surface
+        if isinstance(body_shape, Circle):
+            # a ball whose equator is the circle: in the plane z = 0 it is the same surface, and
+            # Bullet's sphere-sphere contact is analytic (the cylinder's GJK contact gave 1e-3
+            # normal noise and one-sample force spikes of ~20 N while sliding)
+            body_shape = Sphere(np.array([*body_shape.center, 0.0]), body_shape.radius)
         self.body = build_surface(
-            w, task.surface, TIP_RADIUS, ContactParameters(lateral_friction=self.friction), size=0.6
+            w, body_shape, TIP_RADIUS, ContactParameters(lateral_friction=self.friction), size=0.6
         )
         self.sensor = ContactSensor(w, self.robot.body, self.robot.tip_link, self.body)
         self.bias = self.noise.draw_bias(self.np_random, 2)
@@ -511,6 +520,7 @@ class SurfaceTrackingEnv(ContactEnv):
         L["in_contact"].append(self._reading.in_contact)
         L["phi_surface"].append(self.task.surface.phi(x[:2]))
         L["tau"].append(self.robot.torques)
+        L["n_points"].append(self._reading.n_points)
 
     def _reward(self, obs):
         L = self._log
@@ -581,7 +591,7 @@ class SurfaceTrackingEnv(ContactEnv):
 
 _LOG_KEYS = (
     "t", "x", "x_des", "phi_des", "pos_err", "orient_err", "lam", "lam_d", "in_contact",
-    "phi_surface", "tau",
+    "phi_surface", "tau", "n_points",
 )  # fmt: skip
 
 

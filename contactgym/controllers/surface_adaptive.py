@@ -1,0 +1,187 @@
+"""The adaptive position/force law of the thesis (3.56)-(3.67) for a surface of known structure
+J_phi_x^T = W_x^T(x) theta_S and unknown theta_S (Assumption 3.2), numpy only.
+
+    J^_phi = theta^_S^T W_x(x) J(q)                                           (3.56)
+    q_r'  = Q^ (q_d' - k_p dq~) + (xi/k_Fi) J^_phi^+ (d lambda + k_Fi dF)      (3.58)
+    s     = q' - q_r'                                                          (3.61)
+    tau   = Y(q, q', q_r', q_r'') theta^_R - K_v s - J^_phi^T (lambda_d - k_Fi dF)   (3.64)
+    theta^_R' = -Gamma_R Y^T s                                                 (3.65)
+    theta^_S' = -Gamma_S W_x J [q' (d lambda + k_Fi dF) - lambda s] - gamma Gamma_S W_x e_f  (3.66)
+    Gamma_S'  = beta Gamma_S - Gamma_S W_x W_x^T Gamma_S  while ||Gamma_S|| <= rho     (3.67)
+
+with e_f = W_x^T theta^_S - f_e/||f_e|| (3.17). Desired trajectory on the *estimated* surface:
+plane y_d = y0 - (theta^_1/theta^_2)(x_d - x0) (5.8); circle x_d = R^ cos th + h^, y_d = R^ sin th
++ k (5.15-5.16); phi_d = atan2(-g^_y, -g^_x), g^ = W_x^T theta^ (5.9).
+
+Discretisation (the spec's section 8 warns that a naive one diverges on the circle):
+- Gamma_S in information form, implicit Euler of d(Gamma^-1)/dt = -beta Gamma^-1 + W W^T:
+  Gamma^-1_{k+1} = (Gamma^-1_k + T W W^T)/(1 + beta T), frozen while ||Gamma_S||_2 > rho (3.67).
+- The least-squares term -gamma Gamma W e_f is linear in theta^; it is taken implicitly:
+  (I + T gamma Gamma W W^T) theta^_{k+1} = theta^_k + T gamma Gamma W n - T Gamma c_k,
+  unconditionally stable for any gamma and T (the explicit step needs T gamma ||Gamma W W^T|| < 2).
+- The cross terms c = W J [q'(d lambda + k_Fi dF) - lambda s] of (3.66) are explicit and weighted
+  by the gain ``cross`` (1 = the thesis's law).
+- q_d', q_d'' are the analytic derivatives for the current (frozen) estimate (no numerical
+  differentiation of q_d, which jumps with theta^); q_r'' differentiates only the force-free part
+  of (3.58) — Q^(q_d'' - k_p dq~') + xi J^^+ d lambda — dropping the measured d lambda' term and the
+  derivatives of Q^, J^^+ (spec 3.5 [REC]).
+theta^_R starts at the model's values (the simulated arm is the model); Gamma_R = gamma_R I.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..models.projections import projections
+from .base import Policy, torque_to_action
+from .surface_pid import ContactRecovery
+
+
+def regressor_W(kind, x, k=0.0):
+    """W_x(x): plane I (3.18-3.22); circle [[x, y - k], [-1, 0]] ([CORR] 5.14)."""
+    if kind == "plane":
+        return np.eye(2)
+    return np.array([[x[0], x[1] - k], [-1.0, 0.0]])
+
+
+def estimated_desired(kind, theta, ref, start, k=0.0):
+    """Desired (x, y, phi), velocity and acceleration on the estimated surface (5.8)/(5.15-5.16)
+    for the current estimate (held fixed), progress reference ref = (p, p', p'')."""
+    p, dp, ddp = ref
+    if kind == "plane":
+        slope = -theta[0] / theta[1]
+        x = np.array([p, start[1] + slope * (p - start[0]), np.arctan2(-theta[1], -theta[0])])
+        v = np.array([dp, slope * dp, 0.0])
+        a = np.array([ddp, slope * ddp, 0.0])
+        return x, v, a
+    R, h = 1.0 / theta[0], theta[1] / theta[0]
+    c, s = np.cos(p), np.sin(p)
+    x = np.array([R * c + h, R * s + k, p - np.pi])  # phi_d = theta - pi (5.9)
+    v = np.array([-R * s * dp, R * c * dp, dp])
+    a = np.array([-R * (c * dp**2 + s * ddp), R * (-s * dp**2 + c * ddp), ddp])
+    return x, v, a
+
+
+class SurfaceAdaptive(Policy):
+    """(3.56)-(3.67); gains tuned on plane80 and circle as described in the report."""
+
+    default_gains = {
+        "kp": 20.0,
+        "xi": 0.001,
+        "kFi": 10.0,
+        "Kv": np.array([40.0, 40.0, 10.0]),
+        "gamma": 40.0,
+        "beta": 50.0,
+        "Gamma_S0": 50.0,
+        "rho": 1e5,
+        "gamma_R": 0.0,
+        "cross": 0.0,
+        "pull_max": 0.2,
+        "recovery_kp": 3000.0,
+        "recovery_kv": 150.0,
+        "min_force": 0.5,
+    }
+    gain_ranges = {
+        "kp": (0.0, 500.0),
+        "xi": (0.0, 1.0),
+        "kFi": (1e-3, 200.0),
+        "Kv": (0.0, 500.0),
+        "gamma": (0.5, 1e4),
+        "beta": (1e-6, 1e4),
+        "Gamma_S0": (1e-6, 1e5),
+        "rho": (1e-6, 1e6),
+        "gamma_R": (0.0, 10.0),
+        "cross": (0.0, 1.0),
+        "pull_max": (1e-3, 1e3),
+        "recovery_kp": (0.0, 2e4),
+        "recovery_kv": (0.0, 2e3),
+        "min_force": (1e-6, 20.0),
+    }
+
+    def _reset(self, ctx):
+        g = self.gains
+        self.model = ctx["model"]
+        self.dt = ctx["dt"]
+        self.limit = ctx["torque_limit"]
+        self.kind = ctx["surface_kind"]
+        if self.kind not in ("plane", "circle"):
+            raise ValueError(f"adaptive baseline supports plane and circle, got {self.kind!r}")
+        self.k = float(ctx["known_offset"])
+        self.start = np.asarray(ctx["start_point"], float)
+        self.report = ctx.get("report_estimate")
+        self.theta = np.asarray(ctx["initial_estimate"], float).copy()
+        p = self.theta.size
+        self.Gamma_inv = np.eye(p) / g["Gamma_S0"]
+        self.theta_R = self.model.parameters(self.model.motors).copy()
+        self.dF = 0.0
+        kp_c = np.array([g["recovery_kp"], g["recovery_kp"], 0.05 * g["recovery_kp"]])
+        kv_c = np.array([g["recovery_kv"], g["recovery_kv"], 0.05 * g["recovery_kv"]])
+        self.recovery = ContactRecovery(self.model, kp_c, kv_c)
+        self.touched = False
+
+    @property
+    def estimate(self) -> np.ndarray:
+        return self.theta.copy()
+
+    def act(self, obs):
+        g = self.gains
+        m, T = self.model, self.dt
+        q, dq, f = obs["q"], obs["dq"], obs["force"]
+        x = m.fk(q)
+        lam = float(np.linalg.norm(f))
+        if self.report is not None:
+            self.report(self.theta.copy())
+        if lam < g["min_force"]:
+            if not self.touched:
+                return torque_to_action(m.gravity(q), self.limit)
+            return torque_to_action(self.recovery.torque(q, dq), self.limit)
+        self.touched = True
+        n = f / lam  # (3.5)
+        lam_d = float(obs["force_ref"][0])
+        dlam = lam - lam_d  # (3.59)
+        W = regressor_W(self.kind, x, self.k)
+        # least-squares part of (3.66) with (3.67), implicit, using this sample's normal first
+        Gamma = np.linalg.inv(self.Gamma_inv)
+        A = np.eye(self.theta.size) + T * g["gamma"] * Gamma @ W @ W.T
+        self.theta = np.linalg.solve(A, self.theta + T * g["gamma"] * Gamma @ W @ n)
+        if np.linalg.norm(Gamma, 2) <= g["rho"]:  # (3.67) bounded gain, information form
+            self.Gamma_inv = (self.Gamma_inv + T * W @ W.T) / (1.0 + g["beta"] * T)
+        J = m.jacobian(q)
+        Jp = J[:2]
+        J_phi = (self.theta @ W @ Jp)[None, :]  # (3.56)
+        Jpinv, _, Q = projections(J_phi)
+        Jpinv = Jpinv[:, 0]
+        # desired trajectory on the estimated surface (5.8), (5.15-5.16), (5.9)
+        xd, vd, ad = estimated_desired(
+            self.kind, self.theta, obs["progress_ref"], self.start, self.k
+        )
+        q_d = m.ik(xd)
+        Jd = m.jacobian(q_d)
+        dq_d = np.linalg.solve(Jd, vd)
+        ddq_d = np.linalg.solve(Jd, ad - m.jacobian_dot(q_d, dq_d) @ dq_d)
+        e, de = q - q_d, dq - dq_d
+        pull = g["kp"] * e
+        norm = np.linalg.norm(Q @ pull)
+        if norm > g["pull_max"]:  # bounded position correction (large transients only)
+            pull = pull * (g["pull_max"] / norm)
+        dq_r = Q @ (dq_d - pull) + g["xi"] / g["kFi"] * Jpinv * (dlam + g["kFi"] * self.dF)
+        ddq_r = Q @ (ddq_d - g["kp"] * de) + g["xi"] * Jpinv * dlam  # force-free part only
+        s = dq - dq_r  # (3.61)
+        Y = m.regressor(q, dq, dq_r, ddq_r)
+        tau = (
+            Y @ self.theta_R - np.asarray(g["Kv"]) * s - J_phi[0] * (lam_d - g["kFi"] * self.dF)
+        )  # (3.64)
+        # ---- updates
+        self.recovery.remember(x[:2], n, xd[2])
+        self.theta_R = self.theta_R - T * g["gamma_R"] * (Y.T @ s)  # (3.65)
+        cross = W @ Jp @ (dq * (dlam + g["kFi"] * self.dF) - lam * s)  # (3.66) first term
+        self.theta = self.theta - T * g["cross"] * np.linalg.inv(self.Gamma_inv) @ cross
+        self.dF += T * dlam  # (3.60)
+        return torque_to_action(tau, self.limit)
+
+
+def make_adaptive(env, **gains):
+    return SurfaceAdaptive(env, **gains)
+
+
+__all__ = ["SurfaceAdaptive", "estimated_desired", "make_adaptive", "regressor_W"]
