@@ -9,12 +9,17 @@ unknown to the controller: the task states the progress reference (the x-profile
 plane runs, or the arc parameter theta of its circle run), lambda_d(t) and the one known surface
 point where the tip starts (thesis Assumption 3.1).
 
-| scenario | surface (true) | progress | lambda_d (N) | T | duration |
+| scenario | true surface | progress (quintic) | lambda_d (N) | T | run |
 |---|---|---|---|---|---|
-| ``plane60`` (§5.1.1, E1) | line at 60 deg through (0.482, 0.154) | x: +3 cm quintic, t_f = 8 s | 30 + 10 sin(0.75 t) | 4 ms | 12 s |
-| ``plane80`` (§5.2.1a, S1) | normal (-sin 79.76, cos 79.76) through (0.484, 0.344) | x: +2 cm, t_f = 8 s | 50 + 15 sin(2 pi t/8), then 50 | 3 ms | 12 s |
-| ``circle`` (§5.2.1b, S2) | R = 0.28, centre (0.3, 0) | theta: 46 -> 135 deg, t_f = 10 s | 50 + 15 sin(2 pi t/10), then 50 | 3 ms | 14 s |
-| ``random`` | drawn (see :func:`random_surface_distribution`) | as plane / circle, t_f = 8 s | 50 + 15 sin(2 pi t/8), then 50 | 3 ms | 10 s |
+| ``plane60`` | 60 deg line, (0.482, 0.154) | x +3 cm, 8 s | 30 + 10 sin 0.75t | 4 ms | 12 s |
+| ``plane80`` | 79.76 deg line, (0.484, 0.344) | x +2 cm, 8 s | 50 + 15 sin wt | 3 ms | 12 s |
+| ``circle`` | R 0.28, centre (0.3, 0) | theta 46->135 deg, 10 s | 50 + 15 sin wt | 3 ms | 14 s |
+| ``random`` | drawn, see below | x or theta, 8 s | 50 + 15 sin wt | 3 ms | 10 s |
+
+(Thesis sections 5.1.1, 5.2.1a, 5.2.1b; w = 2 pi/t_f, and lambda_d = 50 after t_f.) The plane80
+normal is (-sin 79.76, cos 79.76); its x-travel is not in the thesis (spec 7.13: +2 cm).
+``random`` draws a plane or a circle from :func:`random_surface_distribution` (documented
+ranges, the path reachable and away from the q2 = 0 singularity).
 
 ``plane60`` uses the differencing delay tau = T = 4 ms of the local estimate (controller context
 ``delay_steps``). The initial estimates handed to the adaptive baseline are the thesis's
@@ -56,10 +61,11 @@ with (w_p, w_o, w_f) = (1, 0.2, 1): e_p is the distance of the tip from the desi
 true surface, e_phi the tool angle error relative to the true normal, e_lambda = lambda - lambda_d.
 
 ## Starting State
-The tip centre rests on the true surface at the start point (at Bullet's 1e-5 m slop depth), the tool pointing into the surface
-(phi = atan2(-n_y, -n_x)), elbow up, at rest. Before t = 0 the env holds the arm for 5 physics
-steps with the static torque g(q0) - J_phi^T lambda_d(0) (true surface), so the first observation
-already carries the contact force lambda_d(0) (the clock then restarts at 0).
+The tip centre rests on the true surface at the start point (at Bullet's 1e-5 m slop depth), the
+tool pointing into the surface (phi = atan2(-n_y, -n_x)), elbow up, at rest. Before t = 0 the
+env holds the arm for 5 physics steps with the static torque g(q0) - J_phi^T lambda_d(0) (true
+surface), so the first observation already carries the contact force lambda_d(0) (the clock
+then restarts at 0).
 
 ## Episode End
 Truncated at the scenario's duration. Terminated when the tip leaves the surface by more than
@@ -97,8 +103,14 @@ from .. import metrics as M
 from ..models.arms import A465_PLANAR, PlanarA465Model
 from ..models.constraints import Circle, Plane, Sphere, surface_from_dict
 from ..models.trajectories import quintic, sine_force
-from ..sim import ContactParameters, ContactSensor, ForceNoise, PhysicsSettings, Robot
-from ..sim import build_surface
+from ..sim import (
+    ContactParameters,
+    ContactSensor,
+    ForceNoise,
+    PhysicsSettings,
+    Robot,
+    build_surface,
+)
 from .base import ContactEnv, torque_action_space, vector_box
 
 TIP_RADIUS = A465_PLANAR["tip_radius"]
