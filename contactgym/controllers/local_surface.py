@@ -19,13 +19,19 @@ class LocalSurfaceEstimator:
         delay_steps: tau / T, the differencing delay in samples (>= 1).
         min_force: below this force magnitude (N) the contact counts as lost and the previous
             normal is kept (spec 7.27).
+        smoothing: optional first-order low-pass of the normal, the weight in [0, 1) of the
+            previous normal per sample (0, the default, is the thesis's raw f_e/||f_e||); against
+            sensor noise and the friction-direction flips of a slow stick-slip contact.
     """
 
-    def __init__(self, delay_steps: int = 1, min_force: float = 1e-3):
+    def __init__(self, delay_steps: int = 1, min_force: float = 1e-3, smoothing: float = 0.0):
         if int(delay_steps) < 1:
             raise ValueError("delay_steps must be >= 1")
+        if not (0.0 <= smoothing < 1.0):
+            raise ValueError(f"smoothing must be in [0, 1), got {smoothing!r}")
         self.delay_steps = int(delay_steps)
         self.min_force = float(min_force)
+        self.smoothing = float(smoothing)
         self.normal = None
         self._points = deque(maxlen=self.delay_steps + 1)
 
@@ -45,7 +51,11 @@ class LocalSurfaceEstimator:
         mag = float(np.linalg.norm(f))
         self.in_contact = mag > self.min_force
         if self.in_contact:
-            self.normal = f / mag  # (3.5)
+            n = f / mag  # (3.5)
+            if self.smoothing > 0.0 and self.normal is not None:
+                n = self.smoothing * self.normal + (1.0 - self.smoothing) * n
+                n = n / np.linalg.norm(n)
+            self.normal = n
         self._points.append(np.asarray(x, float).copy())
         return self.normal, self.in_contact
 

@@ -34,7 +34,7 @@ import numpy as np
 
 from ..models.projections import projections
 from .base import Policy, torque_to_action
-from .surface_pid import ContactRecovery
+from .surface_pid import ContactRecovery, safe_ik
 
 
 def regressor_W(kind, x, k=0.0):
@@ -42,6 +42,18 @@ def regressor_W(kind, x, k=0.0):
     if kind == "plane":
         return np.eye(2)
     return np.array([[x[0], x[1] - k], [-1.0, 0.0]])
+
+
+def planar_jacobian_dot(a, q, dq):
+    """dJ/dt of the planar A465's analytic Jacobian (spec 1.1), (3, 3); a = (a1, a2, a3)."""
+    a1, a2, a3 = a
+    th = np.cumsum(q)
+    w = np.cumsum(dq)
+    c, s = np.cos(th), np.sin(th)
+    rx = np.array([a1 * c[0] * w[0], a2 * c[1] * w[1], a3 * c[2] * w[2]])
+    ry = np.array([a1 * s[0] * w[0], a2 * s[1] * w[1], a3 * s[2] * w[2]])
+    # column j collects the links j..3: reversed cumulative sums
+    return np.array([-np.cumsum(rx[::-1])[::-1], -np.cumsum(ry[::-1])[::-1], np.zeros(3)])
 
 
 def estimated_desired(kind, theta, ref, start, k=0.0):
@@ -71,9 +83,9 @@ class SurfaceAdaptive(Policy):
         "kFi": 10.0,
         "Kv": np.array([40.0, 40.0, 10.0]),
         "gamma": 40.0,
-        "beta": 50.0,
+        "beta": 0.2,
         "Gamma_S0": 50.0,
-        "rho": 1e5,
+        "rho": 100.0,
         "gamma_R": 0.0,
         "cross": 0.0,
         "pull_max": 0.2,
@@ -118,6 +130,7 @@ class SurfaceAdaptive(Policy):
         kv_c = np.array([g["recovery_kv"], g["recovery_kv"], 0.05 * g["recovery_kv"]])
         self.recovery = ContactRecovery(self.model, kp_c, kv_c)
         self.touched = False
+        self.q_d = None
 
     @property
     def estimate(self) -> np.ndarray:
@@ -155,10 +168,10 @@ class SurfaceAdaptive(Policy):
         xd, vd, ad = estimated_desired(
             self.kind, self.theta, obs["progress_ref"], self.start, self.k
         )
-        q_d = m.ik(xd)
+        q_d = self.q_d = safe_ik(m, xd, q if self.q_d is None else self.q_d)
         Jd = m.jacobian(q_d)
         dq_d = np.linalg.solve(Jd, vd)
-        ddq_d = np.linalg.solve(Jd, ad - m.jacobian_dot(q_d, dq_d) @ dq_d)
+        ddq_d = np.linalg.solve(Jd, ad - planar_jacobian_dot(m.a, q_d, dq_d) @ dq_d)
         e, de = q - q_d, dq - dq_d
         pull = g["kp"] * e
         norm = np.linalg.norm(Q @ pull)

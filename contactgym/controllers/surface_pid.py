@@ -47,6 +47,14 @@ class ContactRecovery:
         return self.law.torque(q, dq, np.array([target[0], target[1], self.phi]))
 
 
+def safe_ik(model, x, fallback):
+    """IK of (x, y, phi), or ``fallback`` (the last q_d) when the pose is out of reach."""
+    try:
+        return model.ik(x)
+    except ValueError:
+        return np.asarray(fallback, float)
+
+
 def local_desired(progress, ref, point, normal, arc_radius):
     """Desired (x, y, phi) and (x', y', 0) on the local line through ``point`` with ``normal``."""
     n = normal
@@ -79,6 +87,7 @@ class SurfacePIDLocal(Policy):
         "recovery_kp": 3000.0,
         "recovery_kv": 150.0,
         "min_force": 0.5,
+        "normal_filter": 0.0,
     }
     gain_ranges = {
         "kp": (0.0, 2e4),
@@ -89,6 +98,7 @@ class SurfacePIDLocal(Policy):
         "recovery_kp": (0.0, 2e4),
         "recovery_kv": (0.0, 2e3),
         "min_force": (1e-6, 20.0),
+        "normal_filter": (0.0, 1.0),
     }
 
     def _reset(self, ctx):
@@ -97,7 +107,9 @@ class SurfacePIDLocal(Policy):
         self.dt = ctx["dt"]
         self.limit = ctx["torque_limit"]
         self.progress = ctx["progress"]
-        self.estimator = LocalSurfaceEstimator(ctx["delay_steps"], g["min_force"])
+        tau_f = g["normal_filter"]  # low-pass time constant (s) of the measured normal
+        smoothing = tau_f / (tau_f + self.dt) if tau_f > 0 else 0.0
+        self.estimator = LocalSurfaceEstimator(ctx["delay_steps"], g["min_force"], smoothing)
         self.estimator.reset(ctx["start_point"])
         kp_c = np.array([g["recovery_kp"], g["recovery_kp"], 0.05 * g["recovery_kp"]])
         kv_c = np.array([g["recovery_kv"], g["recovery_kv"], 0.05 * g["recovery_kv"]])
@@ -105,6 +117,7 @@ class SurfacePIDLocal(Policy):
         self.int_q = None  # pre-loaded at the first contact sample
         self.dF = 0.0
         self.recovering = False
+        self.q_d = None
 
     def _preload(self, q, J_phi):
         """Integrator states that make the first torque g(q) - J_phi^T lambda_d (spec 8)."""
@@ -135,7 +148,7 @@ class SurfacePIDLocal(Policy):
             self.progress, obs["progress_ref"], self.estimator.delayed_point, normal,
             g["arc_radius"],
         )  # fmt: skip
-        q_d = self.model.ik(xd)
+        q_d = self.q_d = safe_ik(self.model, xd, q if self.q_d is None else self.q_d)
         dq_d = np.linalg.solve(self.model.jacobian(q_d), vd)
         e, de = q - q_d, dq - dq_d  # (3.7)
         tau = -Q @ (g["kp"] * e + g["kv"] * de + g["ki"] * self.int_q) - J_phi[0] * (
