@@ -1,0 +1,276 @@
+"""SurfaceTracking-v0 and its baselines (thesis ch. 3 and 5)."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import contactgym
+from contactgym import make_baseline
+from contactgym.controllers.local_surface import LocalSurfaceEstimator
+from contactgym.controllers.surface_adaptive import planar_jacobian_dot, regressor_W
+from contactgym.envs.surface_tracking import (
+    SurfaceTrackingEnv,
+    evaluation_cases,
+    random_surface_distribution,
+)
+from contactgym.models.arms import PlanarA465Model
+from contactgym.models.constraints import Circle
+
+ENV_ID = "contactgym/SurfaceTracking-v0"
+
+
+def make(**kw):
+    return gym.make(ENV_ID, **kw)
+
+
+def run(env, baseline, steps=None, seed=0, options=None, **gains):
+    obs, _ = env.reset(seed=seed, options=options or {})
+    pol = make_baseline(env, baseline, **gains)
+    pol.reset(seed=seed)
+    obs_log, info = [obs], {}
+    k = 0
+    while steps is None or k < steps:
+        obs, _, term, trunc, info = env.step(pol(obs))
+        obs_log.append(obs)
+        k += 1
+        if term or trunc:
+            break
+    return pol, obs_log, info
+
+
+# ----------------------------------------------------------------------- API
+
+
+def test_registered_and_baselines_listed():
+    assert ENV_ID in contactgym.env_ids()
+    assert contactgym.list_baselines(ENV_ID) == ["pid_local", "adaptive"]
+
+
+def test_check_env_unwrapped_and_made():
+    env = make()
+    check_env(env.unwrapped, skip_render_check=True)
+    env.close()
+    check_env(SurfaceTrackingEnv(), skip_render_check=True)
+
+
+@pytest.mark.parametrize(
+    "options",
+    [
+        {"scenario": "plane90"},
+        {"bogus": 1},
+        {"scenario": "plane80", "surface": {"kind": "plane", "point": [0.48, 0.2], "angle_deg": 0}},
+        {"surface": "plane"},
+        {"surface": {"kind": "sphere", "center": [0.4, 0, 0], "radius": 0.2}},
+        {"surface": {"kind": "plane", "point": [0.48, 0.2]}},
+        {"surface": {"kind": "plane", "point": [0.48], "angle_deg": 10}},
+        {"surface": {"kind": "plane", "point": [0.48, 0.2], "angle_deg": float("nan")}},
+        {"surface": {"kind": "plane", "point": [0.48, 0.2], "angle_deg": 90}},
+        {"surface": {"kind": "plane", "point": [2.0, 0.2], "angle_deg": 10}},
+        {"surface": {"kind": "plane", "point": [0.48, 0.2], "angle_deg": 10, "colour": 1}},
+        {"surface": {"kind": "circle", "center": [0.3, 0.0], "radius": -0.2, "start_deg": 60}},
+        {"surface": {"kind": "circle", "center": [0.3, 0.0], "radius": 0.28}},
+        {"surface": {"kind": "circle", "center": [0.3, 0.0], "radius": 0.28, "start_deg": "x"}},
+    ],
+)
+def test_malformed_options_raise(options):
+    env = make()
+    with pytest.raises(ValueError):
+        env.reset(seed=0, options=options)
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [{"friction": -0.1}, {"force_noise": {"sigma": -1}}, {"force_noise": 3}, {"max_separation": 0}],
+)
+def test_malformed_kwargs_raise(kwargs):
+    with pytest.raises(ValueError):
+        SurfaceTrackingEnv(**kwargs)
+
+
+def test_bad_actions_raise():
+    env = make()
+    env.reset(seed=0)
+    with pytest.raises(ValueError):
+        env.step(np.array([np.nan, 0, 0]))
+    with pytest.raises(ValueError):
+        env.step(np.zeros(2))
+
+
+# --------------------------------------------------------------- information
+
+
+def test_true_surface_absent_from_observation():
+    """Two different circles through the same start point with the same normal there give the
+    same first observation: nothing but the known point (and the force) reaches the policy."""
+    start = Circle(np.array([0.3, 0.0]), 0.28).point_at(70.0)
+    n = np.array([np.cos(np.deg2rad(70)), np.sin(np.deg2rad(70))])
+    c2 = start - 0.33 * n
+    env = make()
+    obs_a, info_a = env.reset(
+        seed=0,
+        options={
+            "surface": {"kind": "circle", "center": [0.3, 0.0], "radius": 0.28, "start_deg": 70}
+        },
+    )
+    obs_b, _ = env.reset(
+        seed=0,
+        options={
+            "surface": {"kind": "circle", "center": list(c2), "radius": 0.33, "start_deg": 70}
+        },
+    )
+    assert set(obs_a) == {"q", "dq", "force", "pose", "progress_ref", "force_ref", "time"}
+    for k in obs_a:
+        np.testing.assert_allclose(obs_a[k], obs_b[k], atol=1e-6, err_msg=k)
+    ctx = env.unwrapped.controller_context()
+    assert not any(isinstance(v, Circle) for v in ctx.values())
+    assert "surface" not in info_a
+
+
+# ------------------------------------------------------------------- physics
+
+
+def test_contact_force_is_the_force_the_robot_feels():
+    """Static oracle at reset: the arm held with tau = g - J^T n lambda_d(0) is at rest, so
+    J^T f_obs = g(q) - tau and ||f_obs|| = lambda_d(0) = info["contact_force"]."""
+    env = make()
+    for scenario in ("plane60", "circle"):
+        obs, info = env.reset(seed=0, options={"scenario": scenario})
+        u = env.unwrapped
+        model = PlanarA465Model()
+        tau = u.robot.torques
+        J = model.jacobian(obs["q"])[:2]
+        np.testing.assert_allclose(
+            J.T @ obs["force"], model.gravity(obs["q"]) - tau, rtol=2e-3, atol=2e-3
+        )
+        assert np.linalg.norm(obs["force"]) == pytest.approx(obs["force_ref"][0], rel=1e-3)
+        assert info["contact_force"] == pytest.approx(np.linalg.norm(obs["force"]), rel=1e-9)
+        np.testing.assert_allclose(obs["dq"], 0.0, atol=1e-3)
+
+
+def test_friction_option_shows_coulomb_force_when_sliding():
+    env = make(friction=0.3)
+    _, obs_log, _ = run(env, "pid_local", steps=900, options={"scenario": "plane60"})
+    u = env.unwrapped
+    n = u.task.surface.normal
+    f = obs_log[-1]["force"]
+    fn, ft = f @ n, f @ np.array([n[1], -n[0]])
+    assert abs(ft) == pytest.approx(0.3 * fn, rel=0.05)  # mu_tip (1) x mu_surface (0.3)
+
+
+def test_force_noise_option_perturbs_only_the_observation():
+    env = make(force_noise={"sigma": 1.0})
+    obs, info = env.reset(seed=0, options={"scenario": "plane80"})
+    assert abs(np.linalg.norm(obs["force"]) - info["contact_force"]) > 1e-3
+
+
+# ------------------------------------------------------------ reproducibility
+
+
+def test_seeded_runs_repeat_bitwise():
+    env = make()
+    for baseline in ("pid_local", "adaptive"):
+        logs = [run(env, baseline, steps=150, seed=3, options={"scenario": "random"})[1]]
+        logs.append(run(env, baseline, steps=150, seed=3, options={"scenario": "random"})[1])
+        for a, b in zip(*logs, strict=True):
+            for k in a:
+                assert np.array_equal(a[k], b[k]), k
+    a = run(env, "pid_local", steps=1, seed=4, options={"scenario": "random"})[1][0]
+    b = run(env, "pid_local", steps=1, seed=5, options={"scenario": "random"})[1][0]
+    assert not np.array_equal(a["q"], b["q"])
+
+
+def test_random_distribution_documented():
+    d = random_surface_distribution()
+    assert set(d) >= {"kind", "plane", "circle"}
+    cases = evaluation_cases(quick=False)
+    rnd = [c for c in cases if c["scenario"] == "random"]
+    assert {c["baseline"] for c in rnd} == {"pid_local", "adaptive"}
+    assert all(len(c["seeds"]) == 20 for c in rnd)
+    assert all(c["scenario"] != "random" for c in evaluation_cases(quick=True))
+
+
+# ----------------------------------------------------------------- baselines
+
+
+def test_numpy_helpers():
+    m = PlanarA465Model()
+    q, u = np.array([0.3, -1.2, 0.4]), np.array([0.5, -0.2, 0.9])
+    np.testing.assert_allclose(planar_jacobian_dot(m.a, q, u), m.jacobian_dot(q, u), atol=1e-12)
+    c = Circle(np.array([0.3, 0.1]), 0.28)
+    x = c.point_at(60.0)
+    np.testing.assert_allclose(regressor_W("circle", x, 0.1).T @ c.theta, c.grad(x), atol=1e-12)
+    est = LocalSurfaceEstimator(2, 0.5, smoothing=0.5)
+    est.reset([0.0, 0.0])
+    est.update([0.0, 0.0], [0.0, 10.0])
+    est.update([0.0, 0.0], [10.0, 0.0])
+    np.testing.assert_allclose(est.normal, np.array([1.0, 1.0]) / np.sqrt(2))
+    with pytest.raises(ValueError):
+        LocalSurfaceEstimator(1, 0.5, smoothing=1.0)
+
+
+def test_adaptive_estimate_converges_to_a_surface_other_than_its_guess():
+    env = make()
+    for scenario in ("plane80", "circle"):
+        pol, _, _ = run(env, "adaptive", steps=340, options={"scenario": scenario})
+        true = env.unwrapped.task.surface.theta
+        guess = pol.context["initial_estimate"]
+        assert np.linalg.norm(guess - true) / np.linalg.norm(true) > 0.1
+        assert np.linalg.norm(pol.estimate - true) / np.linalg.norm(true) < 0.01
+
+
+def test_plane60_pid_local_meets_the_bar():
+    env = make()
+    _, _, info = run(env, "pid_local", options={"scenario": "plane60"})
+    m = info["episode_metrics"]
+    assert m["pos_err_max_mm"] < 1.5 and m["force_err_final_N"] < 5.0
+    assert m["force_overshoot_pct"] < 66.0 and m["contact_losses"] == 0 and m["success"]
+    log = env.unwrapped.episode_log
+    after = log["t"] > 0.5
+    assert np.max(np.abs(log["lam"] - log["lam_d"])[after]) < 5.0
+    assert {"t", "pos_err", "lam", "lam_d"} <= set(log)
+
+
+def test_plane80_adaptive_meets_the_bar():
+    env = make()
+    _, _, info = run(env, "adaptive", options={"scenario": "plane80"})
+    m = info["episode_metrics"]
+    assert m["param_conv_time_s"] < 3.0 and m["pos_err_final_mm"] < 1.0
+    assert m["orient_err_final_deg"] < 0.5 and m["force_err_final_N"] < 1.0
+    assert m["force_overshoot_pct"] < 46.0 and m["contact_losses"] == 0
+
+
+@pytest.mark.parametrize("baseline", ["pid_local", "adaptive"])
+def test_recovers_a_lost_contact(baseline):
+    """Pull the tip 1 mm off the plane: the free-motion law brings it back to the surface."""
+    env = make()
+    obs, _ = env.reset(seed=0, options={"scenario": "plane80"})
+    pol = make_baseline(env, baseline)
+    pol.reset(seed=0)
+    u = env.unwrapped
+    for _ in range(20):
+        obs, *_ = env.step(pol(obs))
+    for _ in range(10):
+        q = obs["q"]
+        tau = u.model.gravity(q) + u.model.jacobian(q)[:2].T @ (60 * u.task.surface.normal)
+        pol(obs)
+        obs, _, _, _, info = env.step(np.clip(tau / u.model.torque_limit, -1, 1))
+    assert not info["in_contact"]
+    for _ in range(300):
+        obs, _, term, _, info = env.step(pol(obs))
+        assert not term
+    assert info["in_contact"] and info["contact_force"] > 30.0
+
+
+def test_report_plot(tmp_path):
+    from contactgym.reports.surface import plot
+
+    env = make()
+    case = evaluation_cases(quick=True)[1]  # plane80 / adaptive, 0.3 s of it
+    run(env, case["baseline"], steps=100, options=case["reset_options"])
+    u = env.unwrapped
+    metrics = u._episode_metrics(False)
+    paths = plot([(case, 0, metrics, u.episode_log)], tmp_path)
+    assert paths and all(p.endswith(".png") for p in paths)
