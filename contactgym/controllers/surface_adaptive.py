@@ -20,7 +20,9 @@ Discretisation (the spec's section 8 warns that a naive one diverges on the circ
   (I + T gamma Gamma W W^T) theta^_{k+1} = theta^_k + T gamma Gamma W n - T Gamma c_k,
   unconditionally stable for any gamma and T (the explicit step needs T gamma ||Gamma W W^T|| < 2).
 - The cross terms c = W J [q'(d lambda + k_Fi dF) - lambda s] of (3.66) are explicit and weighted
-  by the gain ``cross`` (1 = the thesis's law).
+  by the gain ``cross`` (1 = the thesis's law, default 0, see the class docstring).
+- The least-squares step uses the current sample's normal before the torque is computed
+  (the estimate used in (3.56)-(3.64) at sample k already includes f_e(k)).
 - q_d', q_d'' are the analytic derivatives for the current (frozen) estimate (no numerical
   differentiation of q_d, which jumps with theta^); q_r'' differentiates only the force-free part
   of (3.58) — Q^(q_d'' - k_p dq~') + xi J^^+ d lambda — dropping the measured d lambda' term and the
@@ -75,7 +77,25 @@ def estimated_desired(kind, theta, ref, start, k=0.0):
 
 
 class SurfaceAdaptive(Policy):
-    """(3.56)-(3.67); gains tuned on plane80 and circle as described in the report."""
+    """(3.56)-(3.67).
+
+    Gains (the thesis gives none), tuned on plane80 and circle at T = 3 ms:
+    - k_p = 20 1/s, xi = 0.001, k_Fi = 10 1/s (spec 8 prototype values);
+    - K_v = diag(40, 40, 10): a scalar 40 saturates the 40 N m joint-3 torque on the first
+      sample (a 3 deg orientation error times K_v k_p), which lifted the tip off plane80;
+    - gamma = 40, Gamma_S(0) = 50 I, beta = 0.2, rho = 100: a large initial gain so that the
+      estimate agrees with the first force samples before the arm moves (with the spec's
+      Gamma_S(0) = 0.05 I the initial 20 deg orientation error of the thesis's guess lost the
+      contact at t = 0.05 s), then Gamma_S decays to beta (W W^T)^-1 with time constant 1/beta,
+      which filters sensor noise (beta = 50 gave 14 N force error with 0.5 N noise, 0.2 gives 4);
+      rho >= ||Gamma_S(0)|| and >= beta/lambda_min(W W^T) (spec 6) so (3.67) does not freeze it;
+    - gamma_R = 0: the simulated arm is the model, theta^_R starts exact (3.65 is implemented);
+    - cross = 0: the explicit cross terms of (3.66) are dropped (cross = 1 leaves a 3.8 mm /
+      7.5 N final error on plane80 and 5.8 mm / 11 N on the circle; the least-squares term
+      alone gives the convergence);
+    - pull_max = 0.2 rad/s bounds ||Q^ k_p dq~|| in (3.58) (active only in large transients,
+      such as the thesis's 10 cm initial arc error on the circle; 0.5 lost the contact once).
+    """
 
     default_gains = {
         "kp": 20.0,

@@ -74,9 +74,17 @@ def local_desired(progress, ref, point, normal, arc_radius):
 
 
 class SurfacePIDLocal(Policy):
-    """(3.6)-(3.9) with (3.2)/(3.5) local estimation; gains chosen as explained in the module
-    README section of the report: k_v below the discrete-time limit of the rigid arm at T = 4 ms,
-    k_p and k_i from k_p^2 >= 4 k_v k_i (Theorem 3.1), k_F for a ~0.1 s force-integral time."""
+    """(3.6)-(3.9) with (3.2)/(3.5) local estimation.
+
+    Gains (the thesis gives none), tuned on plane60 at T = 4 ms for the rigid simulated arm:
+    k_v = 40 sits below the explicit-discretisation limit k_v T/h_min < 2 (h_min ~ 0.14 kg m^2
+    gives ~70; k_v = 80 already loses the contact on plane60); k_p = 1500 and k_i = 1e4 satisfy
+    k_p^2 >= 4 k_v k_i (Theorem 3.1) and keep sqrt(k_p/h) T < 0.5; k_F = 10 1/s is the force-
+    integral rate (A.24). ``arc_radius`` (m per rad of normal-angle error) is only used for the
+    "angle" progress; ``normal_filter`` (s, 0 = the thesis's raw normal) low-passes the measured
+    normal: 0.1 s keeps plane60 in contact with Coulomb friction 0.1, but it destabilises the
+    "angle" progress loop, hence the default 0. The recovery gains are Cartesian PD gains.
+    """
 
     default_gains = {
         "kp": 1500.0,

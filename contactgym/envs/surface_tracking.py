@@ -72,6 +72,18 @@ Truncated at the scenario's duration. Terminated when the tip leaves the surface
 ``max_separation`` (5 cm, phi > 0.05) or on instability (non-finite state or penetration
 > 1 cm, ``info["unstable"]``).
 
+## Metrics (``info["episode_metrics"]`` at the last step)
+``pos_err_max_mm`` / ``pos_err_final_mm``: max distance of the tip from the desired point on the
+true surface over the episode / over its last 20%; ``orient_err_max_deg`` /
+``orient_err_final_deg`` likewise for |phi - phi_true| (true normal at the tip's foot point);
+``force_err_max_N`` / ``force_err_final_N``: max |lambda - lambda_d| (all / last 20%);
+``force_overshoot_pct``: max (lambda - lambda_d)/lambda_d over the episode (spec 7.25);
+``param_conv_time_s``: time after which ||theta^_S - theta_S||/||theta_S|| stays below 1% (NaN
+for a policy that reports no estimate; a policy reports theta^_S through the write-only
+``controller_context()["report_estimate"]``); ``contact_losses``: contact -> no-contact
+transitions; ``unstable``; ``success``: complete, stable, no contact loss, final force error
+< 2 N and final position error < 2 mm. ``env.unwrapped.episode_log`` holds the time series.
+
 ## Arguments
 ``gymnasium.make("contactgym/SurfaceTracking-v0", friction=0.0, force_noise=None,
 max_separation=0.05, render_mode=None, physics=None)``: ``friction`` the Coulomb coefficient of
@@ -84,7 +96,10 @@ PyBullet, rigid contact (no contact stiffness, Bullet's 1e-5 m slop), physics st
 the control period T of the scenario is an integer number of physics steps (3 or 4, torque held),
 10 solver iterations, gravity (0, -9.81, 0), restitution 0, link damping zeroed, URDF joint
 damping (2.6, 2.5, 1.5) N m s/rad; the rigid arm (no motor model). The surface body is offset by
-the tip radius, so phi(tip centre) = 0 at contact. ``info["contact_force"]`` and the metrics use
+the tip radius, so phi(tip centre) = 0 at contact. A circle is built as a ball whose equator
+is the circle (the same surface in the plane z = 0 where the tip moves): Bullet's sphere-sphere
+contact is analytic, whereas its cylinder contact gave normal-direction noise of ~1e-3 and
+one-sample force spikes of ~20 N while sliding. ``info["contact_force"]`` and the metrics use
 the summed normal force of ``getContactPoints`` (the force the tip feels, checked in the tests);
 the observed ``force`` is the total contact force (normal + friction) plus the sensor noise.
 
