@@ -87,7 +87,8 @@ class SurfaceAdaptive(Policy):
       estimate agrees with the first force samples before the arm moves (with the spec's
       Gamma_S(0) = 0.05 I the initial 20 deg orientation error of the thesis's guess lost the
       contact at t = 0.05 s), then Gamma_S decays to beta (W W^T)^-1 with time constant 1/beta,
-      which filters sensor noise (beta = 50 gave 14 N force error with 0.5 N noise, 0.2 gives 4);
+      which filters sensor noise (final force error with 0.5 N noise on plane80: 19 / 14 / 4 N
+      for beta = 50 / 1 / 0.2);
       rho >= ||Gamma_S(0)|| and >= beta/lambda_min(W W^T) (spec 6) so (3.67) does not freeze it;
     - gamma_R = 0: the simulated arm is the model, theta^_R starts exact (3.65 is implemented);
     - cross = 0: the explicit cross terms of (3.66) are dropped (cross = 1 leaves a 3.8 mm /
