@@ -82,7 +82,8 @@ true surface over the episode / over its last 20%; ``orient_err_max_deg`` /
 for a policy that reports no estimate; a policy reports theta^_S through the write-only
 ``controller_context()["report_estimate"]``); ``contact_losses``: contact -> no-contact
 transitions; ``unstable``; ``success``: complete, stable, no contact loss, final force error
-< 2 N and final position error < 2 mm. ``env.unwrapped.episode_log`` holds the time series.
+< 2 N and final position error < 2 mm (``info["is_success"]`` is the same test on the current
+sample). ``env.unwrapped.episode_log`` holds the time series.
 
 ## Arguments
 ``gymnasium.make("contactgym/SurfaceTracking-v0", friction=0.0, force_noise=None,
@@ -394,7 +395,7 @@ class SurfaceTrackingEnv(ContactEnv):
     }
     reset_option_keys = frozenset({"scenario", "surface"})
     max_penetration = 0.01
-    camera = {"eye": (0.35, 0.25, 1.3), "target": (0.35, 0.25, 0.0), "up": (0.0, 1.0, 0.0)}
+    camera = {"eye": (0.3, 0.3, 1.6), "target": (0.3, 0.3, 0.0), "up": (0.0, 1.0, 0.0)}
 
     def __init__(
         self,
@@ -582,7 +583,13 @@ class SurfaceTrackingEnv(ContactEnv):
         return log
 
     def _is_success(self):
-        return False  # decided at the end (episode_metrics["success"])
+        """Per step: in contact, |lambda - lambda_d| < 2 N and position error < 2 mm."""
+        L = self._log
+        return bool(
+            L["in_contact"][-1]
+            and abs(L["lam"][-1] - L["lam_d"][-1]) < 2.0
+            and L["pos_err"][-1] < 2e-3
+        )
 
     def _episode_metrics(self, unstable):
         log = self._build_episode_log()
