@@ -4,7 +4,10 @@ from __future__ import annotations
 
 NAMESPACE = "contactgym"
 
+_ENVS = "contactgym.envs"
+
 #: env id -> entry point "module:Class"
 ENTRY_POINTS: dict[str, str] = {
-    "contactgym/CartesianRegulation-v0": "contactgym.envs.cartesian_regulation:CartesianRegulationEnv",  # noqa: E501
+    "contactgym/SurfaceTracking-v0": f"{_ENVS}.surface_tracking:SurfaceTrackingEnv",
+    "contactgym/CartesianRegulation-v0": f"{_ENVS}.cartesian_regulation:CartesianRegulationEnv",
 }
