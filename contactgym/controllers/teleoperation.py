@@ -1,0 +1,411 @@
+"""Bilateral teleoperation on an unknown surface (thesis ch. 4), plain numpy.
+
+Three pieces, each a small class:
+
+- :class:`SlaveLaw` — the slave law (4.11)-(4.14): PID in the tangent space and PI on force,
+  with the local surface estimate (3.5)/(5.1) of :class:`LocalSurfaceEstimator`; the "paper"
+  baseline (:class:`PaperSlave`) wraps it, and the env runs it itself when ``operator="agent"``.
+- :class:`MasterSide` — the virtual surface (4.4)-(4.5), the virtual force (4.7), the master
+  law (4.15)-(4.17) and, for ``operator="human"``, the closed loop master + human model
+  (4.8)-(4.10) in the reduced explicit form recommended by the spec (A.66-A.68, spec section 4).
+- :class:`HumanIntent` — the operator's intended master path (thesis 5.2.2: 7 cm in x, then
+  7 cm in y, quintics (5.7); z on the virtual surface) and commanded force 2 + sin t (5.19).
+
+Sign conventions: the slave's measured force f_e is the force the sphere exerts on the slave tip
+(outward normal n = f_e/||f_e||, spec 7.28), so J_phi = n^T J (3.5) and the slave pushes with
+-J_phi^T lambda_d. ``tau_h`` is the thesis's [4.1] human torque (it enters the master with a
+minus sign); the env's agent action is the operator's *applied* torque, -tau_h.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..models.projections import projections
+from ..models.trajectories import quintic, sine_force
+from .base import Policy, torque_to_action
+from .free_motion import FreeMotionLaw
+from .local_surface import LocalSurfaceEstimator
+
+
+class RRRKinematics:
+    """Closed-form tip kinematics of an :class:`~contactgym.models.arms.AnthropomorphicModel`.
+
+    The generic chain model is exact but slow in Python (~0.3 ms per Jacobian); at T = 1 ms the
+    controllers need these every sample. Joint 1 about +z, joints 2-3 about -y of the link frames:
+    r = a2 c2 + a3 c23, z = d1 + a2 s2 + a3 s23, p = base + R_base (r c1, r s1, z). Checked
+    against the model's ``fk``/``jacobian`` in the tests. IK is the model's own.
+    """
+
+    def __init__(self, model):
+        self.model = model
+        self.d1, self.a2, self.a3 = float(model.d1), float(model.a2), float(model.a3)
+        self.base_xyz = np.asarray(model.base_xyz, float)
+        self.base_R = np.asarray(model.base_R, float)
+
+    def fk(self, q) -> np.ndarray:
+        c1, s1 = np.cos(q[0]), np.sin(q[0])
+        q23 = q[1] + q[2]
+        r = self.a2 * np.cos(q[1]) + self.a3 * np.cos(q23)
+        z = self.d1 + self.a2 * np.sin(q[1]) + self.a3 * np.sin(q23)
+        return self.base_xyz + self.base_R @ np.array([r * c1, r * s1, z])
+
+    def jacobian(self, q) -> np.ndarray:
+        c1, s1 = np.cos(q[0]), np.sin(q[0])
+        c2, s2 = np.cos(q[1]), np.sin(q[1])
+        c23, s23 = np.cos(q[1] + q[2]), np.sin(q[1] + q[2])
+        r = self.a2 * c2 + self.a3 * c23
+        dr2, dr3 = -self.a2 * s2 - self.a3 * s23, -self.a3 * s23
+        dz2, dz3 = self.a2 * c2 + self.a3 * c23, self.a3 * c23
+        J = np.array(
+            [
+                [-r * s1, dr2 * c1, dr3 * c1],
+                [r * c1, dr2 * s1, dr3 * s1],
+                [0.0, dz2, dz3],
+            ]
+        )
+        return self.base_R @ J
+
+    def ik(self, x) -> np.ndarray:
+        return self.model.ik(x)
+
+
+# ----------------------------------------------------------------------------- slave
+
+
+class SlaveLaw:
+    """Slave law (4.11)-(4.14) with the local surface estimate; numpy, observation only.
+
+        tau_s = -Q_s (k_vs dq~ + k_ps q~ + k_is int q~) - J_phis^T (lambda_ref - k_Fs dF_s)
+
+    q~ = q_s - q_ds, dF_s = int (lambda_s - lambda_ref), J_phis = (f_e^T/||f_e||) J_s (4.14),
+    lambda_ref = k lambda_ds (spec 7.18: the slave's reference is the scaled one). The desired
+    point is the received reference projected on the local tangent plane through the delayed
+    measured point (thesis 3.2 algorithm, spec section 3.2), q_ds = IK_s of it, and
+    dq_ds = J_s^-1 (I - n n^T) dx_ref.
+
+    The integrators are pre-loaded at the first contact sample so that the initial torque holds
+    the arm against gravity (spec section 8: with tau(0) = 0 gravity would load the surface):
+    -Q k_is int q~ = Q g(q0) and k_Fs dF_s = (J_phi J_phi^T)^-1 J_phi g(q0). The law itself has
+    no gravity term, as in the thesis. Without contact the foundation's :class:`FreeMotionLaw`
+    drives the tip back to the last contact point pushed ``recovery_depth`` into the surface;
+    the contact counts as lost after ``loss_samples`` samples without force (the first sample
+    after reset never has one: Bullet creates the contact point in that step).
+    """
+
+    gains = ("k_ps", "k_vs", "k_is", "k_Fs")
+
+    def __init__(self, model, dt, gains, start_point, normal0, delay_steps=1, min_force=0.05):
+        self.model = model
+        self.kin = RRRKinematics(model)
+        self.dt = float(dt)
+        self.g = dict(gains)
+        self.start_point = np.asarray(start_point, float)
+        self.normal0 = np.asarray(normal0, float)
+        self.estimator = LocalSurfaceEstimator(delay_steps, min_force)
+        self.recovery = FreeMotionLaw(
+            model, self.g.get("recovery_kp", 2000.0), self.g.get("recovery_kv", 60.0)
+        )
+        self.recovery_depth = float(self.g.get("recovery_depth", 0.003))
+        self.loss_samples = int(self.g.get("loss_samples", 3))
+        self.reset()
+
+    def reset(self) -> None:
+        self.estimator.reset(self.start_point, self.normal0)
+        self.int_q = np.zeros(3)
+        self.dF = 0.0
+        self.loaded = False
+        self.last_contact_point = self.start_point.copy()
+        self.mode = "contact"
+        self.q_d = None
+        self.missed = 0
+        self.had_contact = False
+
+    def _preload(self, q, J_phi) -> None:
+        grav = self.model.gravity(q)
+        _, P, Q = projections(J_phi)
+        self.int_q = -(Q @ grav) / self.g["k_is"]
+        a = float(np.linalg.solve(J_phi @ J_phi.T, J_phi @ grav)[0])
+        self.dF = a / self.g["k_Fs"]
+        self.loaded = True
+
+    def torque(self, q, dq, force, x_ref, dx_ref, lam_ref) -> np.ndarray:
+        """One sample of (4.11); all inputs are what the slave observes. Returns tau_s (3,)."""
+        g, T = self.g, self.dt
+        x = self.kin.fk(q)
+        J = self.kin.jacobian(q)
+        n, in_contact = self.estimator.update(x, force)  # (3.5)
+        self.missed = 0 if in_contact else self.missed + 1
+        self.had_contact = self.had_contact or in_contact
+        if self.had_contact and self.missed >= self.loss_samples:
+            # contact lost: free-motion recovery towards the last contact point (spec 7.27)
+            self.mode = "recovery"
+            self.loaded = False
+            target = FreeMotionLaw.retreat_target(self.last_contact_point, n, self.recovery_depth)
+            return self.recovery.torque(q, dq, target)
+        self.mode = "contact"
+        if in_contact:
+            self.last_contact_point = x.copy()
+        lam = float(np.linalg.norm(force))
+        J_phi = self.estimator.joint_gradient(J)  # (4.14) J_phis = n^T J_s
+        if not self.loaded:
+            self._preload(q, J_phi)
+        # desired point on the local tangent plane through x(t - tau) (5.1)
+        x_p = self.estimator.delayed_point
+        x_d = x_ref - n * float(n @ (x_ref - x_p))
+        dx_d = dx_ref - n * float(n @ dx_ref)
+        try:
+            q_d = self.kin.ik(x_d)
+            dq_d = np.linalg.solve(self.kin.jacobian(q_d), dx_d)
+        except (ValueError, np.linalg.LinAlgError):
+            # reference out of the slave's reach: hold the last reachable one
+            q_d = q.copy() if self.q_d is None else self.q_d
+            dq_d = np.zeros(3)
+        self.q_d = q_d
+        _, _, Q = projections(J_phi)
+        e, de = q - q_d, dq - dq_d  # (4.12)
+        self.int_q = self.int_q + T * e
+        self.dF = self.dF + T * (lam - lam_ref)  # (4.13)
+        tau = -Q @ (g["k_vs"] * de + g["k_ps"] * e + g["k_is"] * self.int_q)  # (4.11)
+        tau = tau - J_phi[0] * (lam_ref - g["k_Fs"] * self.dF)
+        return tau
+
+
+#: Published slave gains (chosen as described in the env docstring / report).
+SLAVE_GAINS = {
+    "k_ps": 4000.0,
+    "k_vs": 60.0,
+    "k_is": 20000.0,
+    "k_Fs": 30.0,
+    "recovery_kp": 2000.0,
+    "recovery_kv": 60.0,
+    "recovery_depth": 0.003,
+    "loss_samples": 3,
+}
+
+SLAVE_GAIN_RANGES = {
+    "k_ps": (0.0, 1e5),
+    "k_vs": (0.0, 1e3),
+    "k_is": (0.0, 1e6),
+    "k_Fs": (0.0, 500.0),
+    "recovery_kp": (0.0, 2e4),
+    "recovery_kv": (0.0, 1e3),
+    "recovery_depth": (0.0, 0.02),
+    "loss_samples": (1, 100),
+}
+
+#: The three k_vs values of the trade-off runs (thesis Fig. 5.19-5.20 give no values).
+KVS_RUNS = {"low": 10.0, "mid": 60.0, "high": 120.0}
+
+
+class PaperSlave(Policy):
+    """The "paper" baseline: slave law (4.11)-(4.14) from the observation only."""
+
+    default_gains = SLAVE_GAINS
+    gain_ranges = SLAVE_GAIN_RANGES
+
+    def _reset(self, context):
+        if context.get("operator") != "human":
+            raise ValueError(
+                "the 'paper' slave baseline drives the slave: use it with operator='human' "
+                "(with operator='agent' the env runs this law itself)"
+            )
+        self.law = SlaveLaw(
+            context["slave_model"],
+            context["dt"],
+            self.gains,
+            context["start_point"],
+            context["normal0"],
+            context["surface_delay_steps"],
+        )
+        self.limit = context["slave_torque_limit"]
+
+    def act(self, obs):
+        tau = self.law.torque(
+            obs["q"], obs["dq"], obs["force"], obs["x_ref"], obs["dx_ref"], obs["force_ref"][0]
+        )
+        return torque_to_action(tau, self.limit)
+
+
+def make_paper(env, **gains) -> PaperSlave:
+    return PaperSlave(env, **gains)
+
+
+def make_paper_kvs(level: str):
+    def factory(env, **gains):
+        return PaperSlave(env, **{"k_vs": KVS_RUNS[level], **gains})
+
+    return factory
+
+
+make_paper_low_kvs = make_paper_kvs("low")
+make_paper_high_kvs = make_paper_kvs("high")
+
+
+# ---------------------------------------------------------------------------- master
+
+
+class HumanIntent:
+    """The operator's intended master motion and commanded force (thesis 5.2.2, spec 7.14).
+
+    Master tip (master frame): x_d = c_m + (dx s(t; t0, t1), dy s(t; t1, t2), z_d), quintics
+    (5.7) with (t0, t1, t2) = (0, 5, 10) s by default, z_d on the virtual tangent plane
+    through x_m(t - tau) (4.4). Commanded force lambda_ds = 2 + sin t (5.19).
+    """
+
+    def __init__(self, start, dx=0.07, dy=0.07, times=(0.0, 5.0, 10.0)):
+        self.start = np.asarray(start, float)
+        self.dx, self.dy = float(dx), float(dy)
+        self.times = tuple(float(t) for t in times)
+
+    def planar(self, t):
+        """(x, y) and their rates of the intended path."""
+        t0, t1, t2 = self.times
+        sx, dsx, _ = quintic(t, t0, t1)
+        sy, dsy, _ = quintic(t, t1, t2)
+        xy = self.start[:2] + np.array([self.dx * sx, self.dy * sy])
+        return xy, np.array([self.dx * dsx, self.dy * dsy])
+
+    def point(self, t, plane_point=None, normal=None):
+        """Intended tip point and velocity (3,), z on the plane (point, normal) if given."""
+        xy, dxy = self.planar(t)
+        if normal is None or abs(normal[2]) < 1e-6:
+            return np.array([xy[0], xy[1], self.start[2]]), np.array([dxy[0], dxy[1], 0.0])
+        n = normal
+        dxp, dyp = xy[0] - plane_point[0], xy[1] - plane_point[1]
+        z = plane_point[2] - (n[0] * dxp + n[1] * dyp) / n[2]
+        dz = -(n[0] * dxy[0] + n[1] * dxy[1]) / n[2]
+        return np.array([xy[0], xy[1], z]), np.array([dxy[0], dxy[1], dz])
+
+    @staticmethod
+    def force(t):
+        """lambda_ds = 2 + sin t (5.19), before the force scale k."""
+        return sine_force(t, 2.0, 1.0, 1.0)[0]
+
+
+#: Master-side gains: human model (4.8), master law (4.15), virtual force (4.7).
+MASTER_GAINS = {
+    "k_vh": 1.0,
+    "k_ph": 40.0,
+    "k_ih": 200.0,
+    "k_fh": 1.0,
+    "k_Fih": 20.0,
+    "k_pv": 0.1,
+    "k_Fiv": 20.0,
+    "zeta": 1.0,
+    "omega_n": 6000.0,
+}
+
+
+class MasterSide:
+    """Virtual surface (4.4)-(4.5), virtual force (4.7) and master law (4.15)-(4.17).
+
+    Inputs are the master's own state and the slave force f_e received over the channel.
+
+    - Virtual surface: phi_v = J_phiv (q_m(t) - q_m(t - tau)) with J_phiv = (f_e^T/||f_e||) J_m
+      (4.4)-(4.5), evaluated in Cartesian form n^T (x_m(t) - x_m(t - tau)) by the foundation's
+      :class:`LocalSurfaceEstimator`.
+    - Virtual force (4.7): lambda_v = J_phiv dq_m + 2 zeta w_n phi_v + w_n^2 int phi_v. At each
+      first contact w_n^2 int phi_v = lambda_s, so lambda_v = lambda_s there (spec 7.20).
+      Without contact lambda_v = 0, the master's normal motion stops and the integrators hold.
+    - Master law (4.15): tau_m = Y_m theta_m - J_phiv^T (k_pv dl_vs + k_Fiv dF_vs),
+      dl_vs = lambda_v - lambda_s, dF_vs = int dl_vs (4.16)-(4.17). :meth:`feedback_torque` is
+      the second term; the env supplies the model term Y_m theta_m.
+    - Human operator (:meth:`human_velocity`): with exact cancellation [4.1] + (4.8) + (4.15)
+      give the algebraic condition (A.66-A.68); its projections give the spec's explicit ODE
+      dq_m = Q_v [dq_d - (k_ph q~_m + k_ih int q~_m)/k_vh] + J_phiv^+ v_n, where the normal rate
+      v_n makes lambda_v equal lambda_v* = [k_pv l_s + k_fh k l_ds - k_Fiv dF_vs - k_Fih dF_vd]
+      / (k_pv + k_fh). v_n is solved for lambda_v at the *next* sample (an implicit step of the
+      spec's v_n = lambda_v* - 2 zeta w_n phi_v - w_n^2 int phi_v): the explicit step is unstable
+      for w_n T > 0.5 because phi_v is itself a backward difference.
+    """
+
+    def __init__(self, kinematics, dt, gains, force_scale=10.0, delay_steps=1, min_force=0.05):
+        self.kin = kinematics
+        self.dt = float(dt)
+        self.g = dict(gains)
+        self.k = float(force_scale)
+        self.estimator = LocalSurfaceEstimator(delay_steps, min_force)
+
+    def reset(self, x0, normal0) -> None:
+        self.estimator.reset(x0, normal0)
+        self.int_phi = 0.0
+        self.dF_vs = 0.0
+        self.dF_vd = 0.0
+        self.int_q = np.zeros(3)
+        self.was_contact = False
+        self.lam_v = 0.0
+        self.phi_v = 0.0
+        self.J_phi = None
+
+    def sense(self, q, dq, force) -> float:
+        """Update the virtual surface and force from the master state and received f_e.
+
+        Returns lambda_v (4.7)."""
+        T, zeta, wn = self.dt, self.g["zeta"], self.g["omega_n"]
+        x = self.kin.fk(q)
+        n, contact = self.estimator.update(x, force)  # (4.5) normal from the slave's force
+        self.contact = contact
+        self.lam_s = float(np.linalg.norm(force))
+        self.J_phi = self.estimator.joint_gradient(self.kin.jacobian(q))  # (4.5)
+        self.phi_v = self.estimator.phi(x)  # (4.4)
+        if not contact:
+            # no force, no virtual force; the virtual-surface state is held for re-contact
+            self.lam_v = 0.0
+            return 0.0
+        if not self.was_contact:
+            self.int_phi = self.lam_s / wn**2  # spec 7.20: lambda_v = lambda_s at first contact
+            self.was_contact = True
+        else:
+            self.int_phi += T * self.phi_v
+        self.lam_v = float(self.J_phi[0] @ dq) + 2 * zeta * wn * self.phi_v + wn**2 * self.int_phi
+        return self.lam_v
+
+    def update_force_integrals(self, lam_cmd) -> None:
+        """dF_vs (4.17) and dF_vd (4.10), lam_cmd = k lambda_ds."""
+        if self.contact:
+            self.dF_vs += self.dt * (self.lam_v - self.lam_s)
+            self.dF_vd += self.dt * (self.lam_v - lam_cmd)
+
+    def feedback_torque(self) -> np.ndarray:
+        """-J_phiv^T (k_pv dl_vs + k_Fiv dF_vs), the force part of (4.15)."""
+        if not self.contact:
+            return np.zeros(3)
+        g = self.g
+        return -self.J_phi[0] * (g["k_pv"] * (self.lam_v - self.lam_s) + g["k_Fiv"] * self.dF_vs)
+
+    def human_torque(self, q, dq, q_d, dq_d, lam_cmd) -> np.ndarray:
+        """tau_h of the human model (4.8) with the [CORR] transpose (spec 7.17)."""
+        g = self.g
+        _, _, Q = projections(self.J_phi)
+        tau = Q @ (g["k_vh"] * (dq - dq_d) + g["k_ph"] * (q - q_d) + g["k_ih"] * self.int_q)
+        if self.contact:
+            tau = tau + self.J_phi[0] * (
+                g["k_fh"] * (self.lam_v - lam_cmd) + g["k_Fih"] * self.dF_vd
+            )
+        return tau
+
+    def lambda_star(self, lam_cmd) -> float:
+        g = self.g
+        num = (
+            g["k_pv"] * self.lam_s
+            + g["k_fh"] * lam_cmd
+            - g["k_Fiv"] * self.dF_vs
+            - g["k_Fih"] * self.dF_vd
+        )
+        return num / (g["k_pv"] + g["k_fh"])
+
+    def human_velocity(self, q, q_d, dq_d, lam_cmd) -> np.ndarray:
+        """Master joint velocity of the reduced closed loop (spec section 4 [REC])."""
+        g, T, zeta, wn = self.g, self.dt, self.g["zeta"], self.g["omega_n"]
+        e = q - q_d
+        self.int_q = self.int_q + T * e
+        Jp, _, Q = projections(self.J_phi)
+        dq = Q @ (dq_d - (g["k_ph"] * e + g["k_ih"] * self.int_q) / g["k_vh"])
+        if self.contact:
+            # lambda_v(t + T) = v_n (1 + 2 zeta w_n T + w_n^2 T^2) + w_n^2 int phi_v(t) = lambda*
+            v_n = (self.lambda_star(lam_cmd) - wn**2 * self.int_phi) / (
+                1.0 + 2 * zeta * wn * T + (wn * T) ** 2
+            )
+            dq = dq + Jp[:, 0] * v_n
+        return dq

@@ -1,0 +1,598 @@
+"""Teleoperation-v0: bilateral master-slave teleoperation on an unknown sphere (thesis ch. 4).
+
+## Description
+Two robots share one PyBullet world. The **slave**, the spatial A465 (joints 1-3, robot
+``a465_spatial``, base at the origin), touches an unknown sphere with its ball tip: centre
+(h, j, k) = (0.45, 0, 0.1) m, R = 0.15 m (thesis 5.18), starting at rest at the sphere's top
+(0.45, 0, 0.25) (spec 7.16). The **master**, a light Phantom-like 3-DOF arm (robot
+``haptic_master``, base at (0, 0.6, 0)), touches nothing. The master's tip maps to the slave's
+reference through master forward kinematics, the workspace map and slave inverse kinematics
+(thesis 4.5): ``x_s = c_s + scale (x_m - c_m)`` with c_m the master's neutral tip point
+(0.13, 0.6, 0.12) and c_s the slave's start point; q_ref = IK_s(x_s), dq_ref = J_s^-1 scale
+J_m dq_m. The slave's measured contact force goes back to the master, where it builds the
+virtual surface (4.4)-(4.5) and virtual force (4.7).
+
+Operator modes (constructor ``operator``):
+
+| mode | action | master driven by | slave driven by |
+|---|---|---|---|
+| ``"human"`` (default) | slave torques | human model (4.8)-(4.10) + (4.15) | the agent |
+| ``"agent"`` | operator torque on the master | the agent + (4.15) | (4.11), in the env |
+
+The human operator moves the master 7 cm in x (quintic, 0-5 s), then 7 cm in y (5-10 s), z on
+the virtual surface, and commands lambda_ds = 2 + sin t; the slave's reference is k lambda_ds,
+k = 10 (5.19). T = 1 ms.
+
+The communication channel is part of the env: ``delay_ms`` (constant delay each way, a
+multiple of T) and ``packet_loss`` (probability that a sample is dropped, the receiver holding
+the last sample it got; drawn from the env's ``np_random`` in each direction).
+
+## Action Space
+``Box(-1, 1, (3,), float32)``. ``"human"``: slave joint torques / (150, 200, 100) N m.
+``"agent"``: the operator's applied torque on the master joints / (0.5, 0.5, 0.5) N m (this is
+-tau_h in the thesis's [4.1] sign). Out-of-range actions are clipped; NaN/inf raise ValueError.
+
+## Observation Space
+``Dict`` of float64 Boxes. ``"human"`` (what a slave controller may know):
+
+| key | shape | meaning |
+|---|---|---|
+| q, dq | (3,) | slave joint positions (rad), velocities (rad/s) |
+| force | (3,) | slave contact force sensor: force on the tip, world frame (N) |
+| x_ref, dx_ref | (3,) | received reference point / velocity, slave frame (m, m/s) |
+| q_ref, dq_ref | (3,) | received joint reference IK_s(x_ref) and J_s^-1 dx_ref |
+| force_ref | (1,) | received force reference k lambda_ds (N) |
+| time | (1,) | s |
+
+``"agent"`` (what the operator may know): q_m, dq_m (3,), x_m (3,) master tip (world),
+x_goal, dx_goal (3,) the intended master path (the human model's, z on the virtual surface),
+force_feedback (3,) the received slave force, lambda_v (1,) virtual force, force_cmd (1,)
+k lambda_ds, time (1,).
+
+## Rewards
+``"human"``: -e_x/5 mm - |lambda_s - force_ref|/10 N with e_x the slave's distance from the
+received reference projected onto the true sphere. ``"agent"``: the same with the intended
+path instead of the received reference and k lambda_ds as force target. -100 if unstable.
+
+## Starting State
+Slave at rest at IK_s(0.45, 0, 0.25) (elbow up), tip centre on the sphere (not yet loaded);
+master at rest at its neutral point. No randomness except the packet drops.
+
+## Episode End
+Truncated at ``duration`` (15 s: t_f = 10 s, run 15 s, spec 7.14). Terminated with
+``info["unstable"]`` if the state is not finite or the tip penetrates the sphere > 1 cm. A
+contact loss does not end the episode (it is counted).
+
+## Arguments
+``operator`` ("human"|"agent"), ``delay_ms`` (>= 0, multiple of 1 ms), ``packet_loss``
+([0, 1)), ``duration`` (s), ``workspace_scale`` (> 0), ``master_gains``/``slave_gains``
+(overrides of ``MASTER_GAINS``/``SLAVE_GAINS``), ``render_mode``, ``physics``. Reset options:
+``delay_ms``, ``packet_loss``, ``surface`` ({"kind": "sphere", "center", "radius"}),
+``start_gap`` (m, start the slave that far above the sphere top; default 0).
+
+Metrics (``info["episode_metrics"]``): slave_joint_err_max_deg, slave_cart_err_max_mm (slave
+vs the received reference projected on the true sphere, whole run), slave_force_err_final_N
+(max |lambda_s - force_ref| over the last 20 %), transparency_err_final_N (max |lambda_v -
+lambda_s| over the last 20 %, lambda_s the slave's current force), virtual_surface_err_mm (max
+distance of the mapped virtual-surface point x_m(t - tau) from the true sphere while in
+contact), master_slave_err_max_mm (slave vs the master's current mapped point, shows the
+delay), slave_cart_err_transient_mm (max over the first 0.5 s) and
+slave_force_err_transient_N (max |lambda_s - force_ref| from the first contact sample to 0.5 s),
+contact_losses, unstable, success (stable, no contact loss, final force error < 1 N, Cartesian
+error < 1.5 mm).
+
+## Physics
+| setting | value |
+|---|---|
+| physics dt / control T | 1 ms / 1 ms (1 physics step per env step) |
+| solver iterations | 10 |
+| contact | rigid (Bullet default ERP/CFM), slop 1e-5 m, restitution 0 |
+| friction | 0 (frictionless, as the thesis's simulations) |
+| gravity | (0, 0, -9.81) m/s^2 for both robots |
+| slave tip | 12 mm ball; the sphere body has radius R - 12 mm so phi(tip centre) = 0 at contact |
+| contact force | sum over ``getContactPoints`` (normal + friction), the force on the tip |
+
+The master follows the reduced closed loop of the spec in ``"human"`` mode: the env applies
+the torque Y_m theta_m = H_m a + C_m dq + D_m dq + g_m (PyBullet's exact inverse dynamics of
+the master, the thesis's perfect-model assumption) with a = (dq_cmd - dq_m)/T, so the master's
+next velocity is the reduced ODE's. In ``"agent"`` mode the master gets the operator's torque
+plus (4.15) with the non-causal inertia term dropped (spec 7.19): C_m dq + D_m dq + g_m
+- J_phiv^T (k_pv dl_vs + k_Fiv dF_vs).
+
+## Version History
+* v0: initial release.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+
+import numpy as np
+from gymnasium import spaces
+
+from ..controllers.teleoperation import (
+    MASTER_GAINS,
+    SLAVE_GAINS,
+    HumanIntent,
+    MasterSide,
+    RRRKinematics,
+    SlaveLaw,
+)
+from ..metrics import contact_losses, tail
+from ..models.arms import AnthropomorphicModel, haptic_master_spec, spatial_a465_spec
+from ..models.constraints import Sphere, surface_from_dict
+from ..sim import ContactParameters, ContactSensor, PhysicsSettings, Robot, build_surface
+from .base import ContactEnv, torque_action_space, vector_box
+
+SPHERE = {"kind": "sphere", "center": [0.45, 0.0, 0.1], "radius": 0.15}  # thesis 5.18
+SLAVE_BASE = (0.0, 0.0, 0.0)
+MASTER_BASE = (0.0, 0.6, 0.0)
+MASTER_NEUTRAL_LOCAL = (0.13, 0.0, 0.12)  # master tip at the start, in its base frame
+FORCE_SCALE = 10.0  # k (5.19)
+TRANSIENT_S = 0.5  # length of the contact-establishment transient in the metrics (s)
+
+
+class Channel:
+    """Constant delay of ``delay_steps`` samples with i.i.d. packet loss and last-sample hold.
+
+    ``transmit(x)`` sends x and returns what the receiver holds this sample. A dropped packet
+    never arrives; the receiver then keeps the last sample it received. Before the first
+    sample arrives the receiver holds ``initial``.
+    """
+
+    def __init__(self, delay_steps: int, loss: float, rng: np.random.Generator):
+        self.delay_steps = int(delay_steps)
+        self.loss = float(loss)
+        self.rng = rng
+
+    def reset(self, initial) -> None:
+        self.held = np.array(initial, float, copy=True)
+        self.queue = deque([None] * self.delay_steps)
+        self.sent = self.dropped = 0
+
+    def transmit(self, sample):
+        lost = self.loss > 0.0 and self.rng.random() < self.loss
+        self.sent += 1
+        self.dropped += int(lost)
+        self.queue.append(None if lost else np.array(sample, float, copy=True))
+        out = self.queue.popleft()
+        if out is not None:
+            self.held = out
+        return self.held.copy()
+
+
+class WorkspaceMap:
+    """x_s = c_s + scale (x_m - c_m) and its inverse (no rotation: normals are shared)."""
+
+    def __init__(self, master_point, slave_point, scale: float = 1.0):
+        self.c_m = np.asarray(master_point, float)
+        self.c_s = np.asarray(slave_point, float)
+        self.scale = float(scale)
+
+    def to_slave(self, x_m):
+        return self.c_s + self.scale * (np.asarray(x_m, float) - self.c_m)
+
+    def to_master(self, x_s):
+        return self.c_m + (np.asarray(x_s, float) - self.c_s) / self.scale
+
+
+def _check_channel(delay_ms, packet_loss, dt):
+    try:
+        d, p = float(delay_ms), float(packet_loss)
+    except (TypeError, ValueError):
+        raise ValueError(
+            f"delay_ms and packet_loss must be numbers, got {delay_ms!r}, {packet_loss!r}"
+        ) from None
+    if not (np.isfinite(d) and d >= 0):
+        raise ValueError(f"delay_ms must be a finite number >= 0, got {delay_ms!r}")
+    steps = int(round(d * 1e-3 / dt))
+    if abs(steps * dt * 1e3 - d) > 1e-6:
+        raise ValueError(f"delay_ms must be a multiple of the control period {dt * 1e3} ms")
+    if not (np.isfinite(p) and 0.0 <= p < 1.0):
+        raise ValueError(f"packet_loss must be in [0, 1), got {packet_loss!r}")
+    return d, steps, p
+
+
+class TeleoperationEnv(ContactEnv):
+    __doc__ = __doc__
+
+    physics = PhysicsSettings(dt=1e-3, steps_per_control=1, solver_iterations=10)
+    baselines = {
+        "paper": "contactgym.controllers.teleoperation:make_paper",
+        "paper_low_kvs": "contactgym.controllers.teleoperation:make_paper_low_kvs",
+        "paper_high_kvs": "contactgym.controllers.teleoperation:make_paper_high_kvs",
+    }
+    reset_option_keys = frozenset({"delay_ms", "packet_loss", "surface", "start_gap"})
+    camera = {"eye": (1.3, -0.9, 0.9), "target": (0.3, 0.3, 0.2), "up": (0.0, 0.0, 1.0)}
+
+    def __init__(
+        self,
+        operator: str = "human",
+        delay_ms: float = 0.0,
+        packet_loss: float = 0.0,
+        duration: float = 15.0,
+        workspace_scale: float = 1.0,
+        master_gains: dict | None = None,
+        slave_gains: dict | None = None,
+        render_mode: str | None = None,
+        physics: dict | None = None,
+    ):
+        super().__init__(render_mode=render_mode, physics=physics)
+        if operator not in ("human", "agent"):
+            raise ValueError(f"operator must be 'human' or 'agent', got {operator!r}")
+        self.operator = operator
+        T = self.settings.control_dt
+        self.delay_ms, self.delay_steps, self.packet_loss = _check_channel(delay_ms, packet_loss, T)
+        if not (np.isfinite(duration) and duration > 0):
+            raise ValueError(f"duration must be positive, got {duration!r}")
+        self.duration = float(duration)
+        if not (np.isfinite(workspace_scale) and workspace_scale > 0):
+            raise ValueError(f"workspace_scale must be positive, got {workspace_scale!r}")
+        self.workspace_scale = float(workspace_scale)
+        self.master_gains = self._merge(MASTER_GAINS, master_gains, "master_gains")
+        self.slave_gains = self._merge(SLAVE_GAINS, slave_gains, "slave_gains")
+
+        self.slave_model = AnthropomorphicModel(spatial_a465_spec(), base_xyz=SLAVE_BASE)
+        self.master_model = AnthropomorphicModel(haptic_master_spec(), base_xyz=MASTER_BASE)
+        self.kin_s = RRRKinematics(self.slave_model)
+        self.kin_m = RRRKinematics(self.master_model)
+        self.tip_radius = float(self.slave_model.spec.extra["tip_radius"])
+        self.master_neutral = np.asarray(MASTER_BASE) + np.asarray(MASTER_NEUTRAL_LOCAL)
+
+        self.action_space = torque_action_space(3)
+        if operator == "human":
+            keys = {"q": 3, "dq": 3, "force": 3, "x_ref": 3, "dx_ref": 3, "q_ref": 3}
+            keys.update({"dq_ref": 3, "force_ref": 1, "time": 1})
+        else:
+            keys = {"q_m": 3, "dq_m": 3, "x_m": 3, "x_goal": 3, "dx_goal": 3}
+            keys.update({"force_feedback": 3, "lambda_v": 1, "force_cmd": 1, "time": 1})
+        self.observation_space = spaces.Dict({k: vector_box(n) for k, n in keys.items()})
+        self.episode_log = {}
+
+    @staticmethod
+    def _merge(defaults, overrides, name):
+        out = dict(defaults)
+        if overrides is None:
+            return out
+        if not isinstance(overrides, dict):
+            raise ValueError(f"{name} must be a dict, got {overrides!r}")
+        for k, v in overrides.items():
+            if k not in defaults:
+                raise ValueError(f"unknown {name} key {k!r}; valid: {sorted(defaults)}")
+            if not np.isfinite(float(v)) or float(v) < 0:
+                raise ValueError(f"{name}[{k!r}] must be a finite number >= 0, got {v!r}")
+            out[k] = float(v)
+        return out
+
+    # ----------------------------------------------------------------- episode set-up
+    def _build(self, options):
+        T = self.settings.control_dt
+        delay_ms = options.get("delay_ms", self.delay_ms)
+        loss = options.get("packet_loss", self.packet_loss)
+        _, delay_steps, loss = _check_channel(delay_ms, loss, T)
+        surface = surface_from_dict(options.get("surface", SPHERE))
+        if not isinstance(surface, Sphere):
+            raise ValueError(f"Teleoperation-v0 needs a sphere surface, got {surface.kind!r}")
+        gap = options.get("start_gap", 0.0)
+        if not (np.isfinite(float(gap)) and float(gap) >= 0):
+            raise ValueError(f"start_gap must be a finite number >= 0, got {gap!r}")
+        self.surface = surface
+        self.start_point = surface.center + np.array([0.0, 0.0, surface.radius + float(gap)])
+        self.map = WorkspaceMap(self.master_neutral, self.start_point, self.workspace_scale)
+
+        w = self.world
+        q_s0 = self.slave_model.ik(self.start_point)
+        q_m0 = self.master_model.ik(self.master_neutral)
+        self.slave = Robot(w, "a465_spatial", SLAVE_BASE, q0=q_s0)
+        self.master = Robot(w, "haptic_master", MASTER_BASE, q0=q_m0)
+        self.sphere_body = build_surface(w, surface, self.tip_radius, ContactParameters())
+        self.sensor = ContactSensor(w, self.slave.body, self.slave.tip_link, self.sphere_body)
+
+        rng = self.np_random
+        self.ch_sm = Channel(delay_steps, loss, rng)  # slave -> master: f_e (3)
+        self.ch_ms = Channel(delay_steps, loss, rng)  # master -> slave: x, dx, q, dq, k l_ds
+        self.ch_sm.reset(np.zeros(3))
+        x_s0 = self.start_point
+        lam0 = FORCE_SCALE * HumanIntent.force(0.0)
+        self.ch_ms.reset(np.concatenate([x_s0, np.zeros(3), q_s0, np.zeros(3), [lam0]]))
+
+        self.normal0 = np.array([0.0, 0.0, 1.0])  # known approach direction (from above)
+        self.master_side = MasterSide(self.kin_m, T, self.master_gains, FORCE_SCALE)
+        self.master_side.reset(self.master_neutral, self.normal0)
+        self.intent = HumanIntent(self.master_neutral, 0.07, 0.07)
+        self.internal_slave = None
+        if self.operator == "agent":
+            self.internal_slave = SlaveLaw(
+                self.slave_model, T, self.slave_gains, self.start_point, self.normal0
+            )
+        self._master_tau = np.zeros(3)
+        self._log = {k: [] for k in self._log_keys}
+        self.episode_log = {}
+
+    _log_keys = (
+        "t",
+        "q_s",
+        "x_s",
+        "x_ref",
+        "x_target",
+        "q_target",
+        "x_m",
+        "x_m_mapped",
+        "x_goal_mapped",
+        "lambda_s",
+        "force_ref",
+        "force_cmd",
+        "lambda_v",
+        "virtual_point",
+        "virtual_err",
+        "in_contact",
+        "master_contact",
+    )
+
+    # -------------------------------------------------------------------- one sample
+    def _observe(self):
+        """Read both robots, run the master side and the channel (once per sample)."""
+        T, t = self.settings.control_dt, self.world.time
+        q_s, dq_s = self.slave.state()
+        reading = self.sensor.read()
+        self._reading = reading
+        q_m, dq_m = self.master.state()
+        ms = self.master_side
+
+        # slave -> master: the measured force
+        f_recv = self.ch_sm.transmit(reading.force)
+        ms.sense(q_m, dq_m, f_recv)  # (4.4), (4.5), (4.7)
+        lam_cmd = FORCE_SCALE * HumanIntent.force(t)  # k lambda_ds (5.19)
+        ms.update_force_integrals(lam_cmd)
+        est = ms.estimator
+        x_goal, dx_goal = self.intent.point(t, est.delayed_point, est.normal)
+        if self.operator == "human":
+            q_d = self.master_model.ik(x_goal)
+            dq_d = np.linalg.solve(self.kin_m.jacobian(q_d), dx_goal)
+            self._tau_h = ms.human_torque(q_m, dq_m, q_d, dq_d, lam_cmd)  # (4.8), logged
+            dq_cmd = ms.human_velocity(q_m, q_d, dq_d, lam_cmd)
+            # Y_m theta_m with the acceleration that gives the reduced ODE's next velocity
+            self._master_tau = self.master.inverse_dynamics(q_m, dq_m, (dq_cmd - dq_m) / T)
+        else:
+            comp = self.master.inverse_dynamics(q_m, dq_m, np.zeros(3))
+            self._master_tau = comp + ms.feedback_torque()  # (4.15), inertia term dropped
+
+        # master -> slave: the mapped position reference and k lambda_ds
+        x_m = self.kin_m.fk(q_m)
+        x_ref = self.map.to_slave(x_m)
+        dx_ref = self.workspace_scale * (self.kin_m.jacobian(q_m) @ dq_m)
+        try:
+            q_ref = self.slave_model.ik(x_ref)
+            dq_ref = np.linalg.solve(self.kin_s.jacobian(q_ref), dx_ref)
+        except (ValueError, np.linalg.LinAlgError):
+            q_ref, dq_ref = self.ch_ms.held[6:9], np.zeros(3)  # out of reach: hold
+        packet = self.ch_ms.transmit(np.concatenate([x_ref, dx_ref, q_ref, dq_ref, [lam_cmd]]))
+        self._recv = packet
+        self._sample = dict(
+            t=t,
+            q_s=q_s,
+            dq_s=dq_s,
+            x_m=x_m,
+            x_goal=x_goal,
+            lam_cmd=lam_cmd,
+            lam_v=ms.lam_v,
+            virtual_point=self.map.to_slave(est.delayed_point),
+            master_contact=ms.contact,
+        )
+        slave_obs = {
+            "q": q_s,
+            "dq": dq_s,
+            "force": reading.force.copy(),
+            "x_ref": packet[0:3],
+            "dx_ref": packet[3:6],
+            "q_ref": packet[6:9],
+            "dq_ref": packet[9:12],
+            "force_ref": packet[12:13],
+            "time": np.array([t]),
+        }
+        if self.operator == "human":
+            return slave_obs
+        self._slave_obs = slave_obs
+        return {
+            "q_m": q_m,
+            "dq_m": dq_m,
+            "x_m": x_m,
+            "x_goal": x_goal,
+            "dx_goal": dx_goal,
+            "force_feedback": f_recv,
+            "lambda_v": np.array([ms.lam_v]),
+            "force_cmd": np.array([lam_cmd]),
+            "time": np.array([t]),
+        }
+
+    def _apply_action(self, a):
+        if self.operator == "human":
+            self.slave.set_torques(a * self.slave_model.torque_limit)
+            self.master.set_torques(self._master_tau)
+            return
+        o = self._slave_obs
+        tau_s = self.internal_slave.torque(
+            o["q"], o["dq"], o["force"], o["x_ref"], o["dx_ref"], o["force_ref"][0]
+        )
+        tau_s = np.clip(tau_s, -self.slave_model.torque_limit, self.slave_model.torque_limit)
+        self.slave.set_torques(tau_s)
+        self.master.set_torques(a * self.master_model.torque_limit + self._master_tau)
+
+    # ------------------------------------------------------------------ task quantities
+    def _targets(self):
+        """The slave's reference projected on the true sphere, and the intended one."""
+        x_ref = self._recv[0:3]
+        x_target = self.surface.project(x_ref)
+        x_goal = self.surface.project(self.map.to_slave(self._sample["x_goal"]))
+        return x_target, x_goal
+
+    def _after_step(self, obs):
+        s, r = self._sample, self._reading
+        x_s = self.kin_s.fk(s["q_s"])
+        x_target, x_goal = self._targets()
+        try:
+            q_target = self.slave_model.ik(x_target)
+        except ValueError:
+            q_target = np.full(3, np.nan)
+        vp = s["virtual_point"]
+        v_err = abs(np.linalg.norm(vp - self.surface.center) - self.surface.radius)
+        row = dict(
+            t=s["t"],
+            q_s=s["q_s"],
+            x_s=x_s,
+            x_ref=self._recv[0:3],
+            x_target=x_target,
+            q_target=q_target,
+            x_m=s["x_m"],
+            x_m_mapped=self.map.to_slave(s["x_m"]),
+            x_goal_mapped=x_goal,
+            lambda_s=r.normal_force,
+            force_ref=self._recv[12],
+            force_cmd=s["lam_cmd"],
+            lambda_v=s["lam_v"],
+            virtual_point=vp,
+            virtual_err=v_err,
+            in_contact=r.in_contact,
+            master_contact=s["master_contact"],
+        )
+        for k, v in row.items():
+            self._log[k].append(v)
+        self._last_errors = (np.linalg.norm(x_s - x_target), abs(r.normal_force - row["force_ref"]))
+        self._goal_error = (np.linalg.norm(x_s - x_goal), abs(r.normal_force - s["lam_cmd"]))
+
+    def _reward(self, obs):
+        ex, ef = self._last_errors if self.operator == "human" else self._goal_error
+        return -ex / 0.005 - ef / 10.0
+
+    def _task_done(self):
+        return False, self.world.time >= self.duration - 1e-9
+
+    def _contact_info(self):
+        return self._reading.in_contact, self._reading.normal_force
+
+    def _penetration(self):
+        return self._reading.penetration
+
+    def _is_success(self):
+        ex, ef = self._last_errors
+        return bool(self._reading.in_contact and ef < 1.0 and ex < 1.5e-3)
+
+    def _episode_log(self):
+        return {k: np.asarray(v, float) for k, v in self._log.items()}
+
+    def _episode_metrics(self, unstable):
+        log = self._episode_log()
+        self.episode_log = log
+        self.episode_log["channel_dropped"] = np.array(
+            [self.ch_sm.dropped, self.ch_ms.dropped], float
+        )
+        if len(log["t"]) == 0:
+            nan = float("nan")
+            return {
+                "slave_joint_err_max_deg": nan,
+                "slave_cart_err_max_mm": nan,
+                "slave_force_err_final_N": nan,
+                "transparency_err_final_N": nan,
+                "virtual_surface_err_mm": nan,
+                "master_slave_err_max_mm": nan,
+                "slave_cart_err_transient_mm": nan,
+                "slave_force_err_transient_N": nan,
+                "contact_losses": 0,
+                "unstable": bool(unstable),
+                "success": False,
+            }
+        jerr = np.degrees(np.max(np.abs(log["q_s"] - log["q_target"]), axis=1))
+        cerr = np.linalg.norm(log["x_s"] - log["x_target"], axis=1) * 1e3
+        ms_err = np.linalg.norm(log["x_s"] - log["x_m_mapped"], axis=1) * 1e3
+        f_err = tail(np.abs(log["lambda_s"] - log["force_ref"]))
+        tr_err = tail(np.abs(log["lambda_v"] - log["lambda_s"]))
+        # transient (contact establishment, first 0.5 s): where k_vs shows its trade-off
+        early = log["t"] <= TRANSIENT_S
+        touched = np.flatnonzero(log["in_contact"] > 0.5)
+        first = touched[0] if touched.size else len(early)
+        f_all = np.abs(log["lambda_s"] - log["force_ref"])
+        f_tr = f_all[first:][early[first:]]
+        mc = log["master_contact"] > 0.5
+        v_err = log["virtual_err"][mc] * 1e3 if mc.any() else np.array([np.nan])
+        m = {
+            "slave_joint_err_max_deg": float(np.nanmax(jerr)),
+            "slave_cart_err_max_mm": float(np.max(cerr)),
+            "slave_force_err_final_N": float(np.max(f_err)),
+            "transparency_err_final_N": float(np.max(tr_err)),
+            "virtual_surface_err_mm": float(np.max(v_err)),
+            "master_slave_err_max_mm": float(np.max(ms_err)),
+            "slave_cart_err_transient_mm": float(np.max(cerr[early])),
+            "slave_force_err_transient_N": float(np.max(f_tr)) if f_tr.size else float("nan"),
+            "contact_losses": contact_losses(log["in_contact"] > 0.5),
+            "unstable": bool(unstable),
+        }
+        m["success"] = bool(
+            not unstable
+            and m["contact_losses"] == 0
+            and m["slave_force_err_final_N"] < 1.0
+            and m["slave_cart_err_max_mm"] < 1.5
+        )
+        return m
+
+    def controller_context(self):
+        T = self.settings.control_dt
+        return {
+            "operator": self.operator,
+            "dt": T,
+            "slave_model": self.slave_model,
+            "master_model": self.master_model,
+            "slave_torque_limit": self.slave_model.torque_limit.copy(),
+            "master_torque_limit": self.master_model.torque_limit.copy(),
+            "start_point": self.start_point.copy(),  # the known contact point (Assumption 3.1)
+            "normal0": self.normal0.copy(),  # approach direction, used until a force is felt
+            "surface_delay_steps": 1,  # tau = T in (4.4)/(5.1) (spec 5, [REC])
+            "force_scale": FORCE_SCALE,
+            "master_neutral": self.master_neutral.copy(),
+            "workspace_scale": self.workspace_scale,
+        }
+
+
+def evaluation_cases(quick: bool = False) -> list[dict]:
+    """The thesis's S3 run with its three k_vs values, and the channel degradation runs."""
+    duration = 3.0 if quick else 15.0
+    paper_s3 = {
+        "slave_joint_err_max_deg": 0.5,
+        "slave_cart_err_max_mm": 1.5,
+        "slave_force_err_final_N": "lambda_s -> 10 lambda_ds (error near zero)",
+        "transparency_err_final_N": "lambda_v -> lambda_s (error near zero)",
+        "virtual_surface_err_mm": "sphere reconstructed 'efficiently', small error",
+        "contact_losses": 0,
+    }
+    cases = []
+    for baseline, label in (
+        ("paper_low_kvs", "k_vs low"),
+        ("paper", "k_vs mid"),
+        ("paper_high_kvs", "k_vs high"),
+    ):
+        cases.append(
+            {
+                "scenario": f"S3 teleoperation, {label}",
+                "baseline": baseline,
+                "env_kwargs": {"duration": duration},
+                "reset_options": {},
+                "seeds": [0],
+                "paper": dict(paper_s3)
+                if baseline == "paper"
+                else {"qualitative": "larger k_vs: better position, worse force"},
+            }
+        )
+    channel = [(0, 0.1), (10, 0.0), (10, 0.1), (50, 0.0), (50, 0.1)]
+    if quick:
+        channel = [(10, 0.1), (50, 0.1)]
+    for delay, loss in channel:
+        cases.append(
+            {
+                "scenario": f"S3 channel delay {delay} ms, loss {loss}",
+                "baseline": "paper",
+                "env_kwargs": {"duration": duration, "delay_ms": delay, "packet_loss": loss},
+                "reset_options": {},
+                "seeds": [0] if quick else [0, 1],
+                "paper": {"qualitative": "not in the thesis (no channel delay simulated)"},
+            }
+        )
+    return cases

@@ -1,0 +1,318 @@
+"""Teleoperation-v0 (thesis ch. 4): env contract, channel, mapping, master/slave laws."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import contactgym
+from contactgym.controllers.teleoperation import (
+    KVS_RUNS,
+    MASTER_GAINS,
+    SLAVE_GAINS,
+    MasterSide,
+    RRRKinematics,
+)
+from contactgym.envs.teleoperation import Channel, TeleoperationEnv, evaluation_cases
+
+ENV_ID = "contactgym/Teleoperation-v0"
+
+
+def run_paper(env, steps, seed=0, options=None):
+    obs, _ = env.reset(seed=seed, options=options)
+    policy = contactgym.make_baseline(env, "paper")
+    policy.reset(seed=seed)
+    observations, infos = [obs], []
+    for _ in range(steps):
+        obs, _, term, trunc, info = env.step(policy(obs))
+        observations.append(obs)
+        infos.append(info)
+        if term or trunc:
+            break
+    return observations, infos
+
+
+def scripted_operator(obs, kin, limit, K=300.0, B=5.0):
+    """A Cartesian PD on the master tip towards the intended path (the env compensates the
+    master's gravity, Coriolis and damping)."""
+    J = kin.jacobian(obs["q_m"])
+    f = K * (obs["x_goal"] - obs["x_m"]) + B * (obs["dx_goal"] - J @ obs["dq_m"])
+    return np.clip(J.T @ f / limit, -1.0, 1.0)
+
+
+# --------------------------------------------------------------------------- contract
+@pytest.mark.parametrize("operator", ["human", "agent"])
+def test_check_env_both_modes(operator):
+    env = TeleoperationEnv(operator=operator, duration=0.05)
+    check_env(env, skip_render_check=True)
+    made = gym.make(ENV_ID, operator=operator, duration=0.05)
+    check_env(made.unwrapped, skip_render_check=True)
+    made.close()
+
+
+def test_registered_and_baselines():
+    assert ENV_ID in contactgym.env_ids()
+    assert {"paper", "paper_low_kvs", "paper_high_kvs"} <= set(contactgym.list_baselines(ENV_ID))
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        {"operator": "robot"},
+        {"delay_ms": -1.0},
+        {"delay_ms": 2.5},
+        {"packet_loss": 1.0},
+        {"packet_loss": float("nan")},
+        {"duration": 0.0},
+        {"workspace_scale": -1.0},
+        {"master_gains": {"k_nope": 1.0}},
+        {"slave_gains": {"k_ps": -5.0}},
+    ],
+)
+def test_bad_arguments_raise(kwargs):
+    with pytest.raises(ValueError):
+        TeleoperationEnv(**kwargs)
+
+
+@pytest.mark.parametrize(
+    "options",
+    [
+        {"delay": 10},
+        {"delay_ms": 0.3},
+        {"packet_loss": -0.1},
+        {"surface": {"kind": "plane", "point": [0, 0, 0], "normal": [0, 0, 1]}},
+        {"surface": {"kind": "sphere", "center": [0.45, 0.0]}},
+        {"start_gap": -0.01},
+    ],
+)
+def test_malformed_options_raise(options):
+    env = TeleoperationEnv(duration=0.01)
+    with pytest.raises(ValueError):
+        env.reset(seed=0, options=options)
+    env.close()
+
+
+def test_bad_action_raises():
+    env = TeleoperationEnv(duration=0.01)
+    env.reset(seed=0)
+    with pytest.raises(ValueError):
+        env.step(np.array([np.nan, 0.0, 0.0]))
+    with pytest.raises(ValueError):
+        env.step(np.zeros(4))
+    env.close()
+
+
+def test_paper_baseline_refuses_agent_mode():
+    env = TeleoperationEnv(operator="agent", duration=0.01)
+    env.reset(seed=0)
+    with pytest.raises(ValueError):
+        contactgym.make_baseline(env, "paper").reset(seed=0)
+    env.close()
+
+
+# ------------------------------------------------------------------------ kinematics
+def test_closed_form_kinematics_match_the_chain_model():
+    env = TeleoperationEnv(duration=0.01)
+    rng = np.random.default_rng(0)
+    for model in (env.slave_model, env.master_model):
+        kin = RRRKinematics(model)
+        for _ in range(5):
+            q = rng.uniform(-1.5, 1.5, 3)
+            np.testing.assert_allclose(kin.fk(q), model.fk(q), atol=1e-12)
+            np.testing.assert_allclose(kin.jacobian(q), model.jacobian(q), atol=1e-12)
+
+
+def test_mapping_round_trip():
+    """Slave FK of the mapped IK equals the master's mapped point (thesis 4.5)."""
+    env = TeleoperationEnv(duration=0.01)
+    obs, _ = env.reset(seed=0)
+    kin_m, kin_s = env.kin_m, env.kin_s
+    q0 = env.master.state()[0]
+    rng = np.random.default_rng(1)
+    for _ in range(20):
+        q_m = q0 + rng.uniform(-0.3, 0.3, 3)
+        x_s = env.map.to_slave(kin_m.fk(q_m))
+        np.testing.assert_allclose(kin_s.fk(env.slave_model.ik(x_s)), x_s, atol=1e-12)
+        np.testing.assert_allclose(env.map.to_master(x_s), kin_m.fk(q_m), atol=1e-12)
+    # the neutral master point maps to the slave's start point, the sphere's top
+    np.testing.assert_allclose(obs["x_ref"], [0.45, 0.0, 0.25], atol=1e-9)
+    np.testing.assert_allclose(kin_s.fk(obs["q_ref"]), obs["x_ref"], atol=1e-12)
+    env.close()
+
+
+def test_slave_reaches_the_sphere_top():
+    env = TeleoperationEnv(duration=0.01)
+    env.reset(seed=0)
+    q_s = env.slave.state()[0]
+    np.testing.assert_allclose(env.kin_s.fk(q_s), [0.45, 0.0, 0.25], atol=1e-9)
+    assert abs(env.surface.phi(env.kin_s.fk(q_s))) < 1e-9
+    env.close()
+
+
+# ---------------------------------------------------------------------------- physics
+def test_reported_force_is_the_force_the_slave_feels():
+    """Static push: tau = g(q) - J^T n F holds the tip still on the sphere top; the sensor must
+    report F along +z (the force on the tip), and info the same normal force."""
+    env = TeleoperationEnv(duration=1.0)
+    obs, _ = env.reset(seed=0)
+    m = env.slave_model
+    n = np.array([0.0, 0.0, 1.0])
+    for _ in range(100):
+        q = obs["q"]
+        tau = m.gravity(q) - m.jacobian(q).T @ n * 25.0
+        obs, _, _, _, info = env.step(tau / m.torque_limit)
+    np.testing.assert_allclose(obs["force"], 25.0 * n, atol=0.01)
+    assert info["contact_force"] == pytest.approx(25.0, abs=0.01)
+    assert info["in_contact"]
+    env.close()
+
+
+# ---------------------------------------------------------------------------- channel
+def test_channel_delay_and_loss_are_exact():
+    ch = Channel(3, 0.0, np.random.default_rng(0))
+    ch.reset([-1.0])
+    out = [ch.transmit([float(k)])[0] for k in range(10)]
+    assert out == [-1.0, -1.0, -1.0] + [float(k) for k in range(7)]
+    ch = Channel(0, 0.3, np.random.default_rng(0))
+    ch.reset([0.0])
+    received = np.array([ch.transmit([float(k + 1)])[0] for k in range(5000)])
+    fresh = received == np.arange(1, 5001)
+    assert ch.dropped == np.count_nonzero(~fresh)
+    assert 0.27 < ch.dropped / 5000 < 0.33
+    # a dropped sample is replaced by the last one received
+    held = np.flatnonzero(~fresh)
+    held = held[held > 0]
+    np.testing.assert_array_equal(received[held], received[held - 1])
+
+
+def test_channel_delay_shows_in_the_slave_reference():
+    env = TeleoperationEnv(delay_ms=20.0, duration=0.2)
+    obs_list, _ = run_paper(env, 150)
+    log = env.episode_log if env.episode_log else env._episode_log()
+    ref = np.array([o["x_ref"] for o in obs_list[1:]])
+    mapped = log["x_m_mapped"]
+    # what the slave receives now is the master's point 20 samples ago
+    np.testing.assert_allclose(ref[20 : len(mapped)], mapped[: len(mapped) - 20], atol=1e-15)
+    env.close()
+
+
+# ---------------------------------------------------------------------------- master
+def test_virtual_force_is_zero_without_contact():
+    ms = MasterSide(RRRKinematics(TeleoperationEnv(duration=0.01).master_model), 1e-3, MASTER_GAINS)
+    q = np.array([0.0, 0.6, -1.2])
+    ms.reset(ms.kin.fk(q), np.array([0.0, 0.0, 1.0]))
+    for k in range(50):
+        assert ms.sense(q + 0.01 * k, np.full(3, 0.5), np.zeros(3)) == 0.0
+        assert np.all(ms.feedback_torque() == 0.0)
+    # and in the env: the slave starts 3 cm above the sphere, lambda_v = 0 until it touches
+    env = TeleoperationEnv(operator="agent", duration=0.5)
+    obs, _ = env.reset(seed=0, options={"start_gap": 0.03})
+    assert obs["lambda_v"][0] == 0.0
+    touched = False
+    for _ in range(500):
+        action = scripted_operator(obs, env.kin_m, env.master_model.torque_limit)
+        obs, _, term, trunc, info = env.step(action)
+        if not np.any(obs["force_feedback"]):
+            assert obs["lambda_v"][0] == 0.0
+        touched = touched or info["in_contact"]
+        if term or trunc:
+            break
+    assert touched, "the slave law should bring the tip onto the sphere"
+    env.close()
+
+
+def test_reduced_master_loop_makes_lambda_v_equal_lambda_star():
+    """The human-mode master velocity is chosen so that the next virtual force (4.7) equals
+    lambda_v* of the reduced closed loop (A.66-A.68); checked by integrating the kinematics."""
+    model = TeleoperationEnv(duration=0.01).master_model
+    kin = RRRKinematics(model)
+    T = 1e-3
+    ms = MasterSide(kin, T, MASTER_GAINS)
+    q = np.array([0.0, 0.6, -1.2])
+    ms.reset(kin.fk(q), np.array([0.0, 0.0, 1.0]))
+    dq = np.zeros(3)
+    f = np.array([0.0, 0.0, 20.0])
+    errors, target = [], None
+    for k in range(200):
+        lam_v = ms.sense(q, dq, f * (1 + 0.2 * np.sin(0.05 * k)))
+        if k > 0:
+            errors.append(abs(lam_v - target))
+        ms.update_force_integrals(22.0)
+        target = ms.lambda_star(22.0)
+        dq = ms.human_velocity(q, q, np.zeros(3), 22.0)
+        q = q + T * dq
+    assert max(errors) < 1e-3 * 20.0  # only the FK nonlinearity over one step remains
+
+
+# ----------------------------------------------------------------------------- runs
+def test_seeded_runs_repeat_bitwise():
+    def episode(seed):
+        env = TeleoperationEnv(delay_ms=10.0, packet_loss=0.1, duration=0.3)
+        obs_list, _ = run_paper(env, 300, seed=seed)
+        log = env.episode_log
+        env.close()
+        return np.concatenate([np.concatenate(list(o.values())) for o in obs_list]), log
+
+    a, log_a = episode(3)
+    b, log_b = episode(3)
+    c, _ = episode(4)
+    np.testing.assert_array_equal(a, b)
+    for k in log_a:
+        np.testing.assert_array_equal(log_a[k], log_b[k])
+    assert not np.array_equal(a, c)  # the packet drops come from the seed
+
+
+def test_paper_slave_short_run_meets_the_thesis_bounds():
+    env = gym.make(ENV_ID, duration=1.5)
+    _, infos = run_paper(env, 2000)
+    m = infos[-1]["episode_metrics"]
+    assert not m["unstable"] and m["contact_losses"] == 0
+    assert m["slave_joint_err_max_deg"] < 0.5
+    assert m["slave_cart_err_max_mm"] < 1.5
+    assert m["slave_force_err_final_N"] < 1.0
+    assert m["transparency_err_final_N"] < 1.0
+    assert m["virtual_surface_err_mm"] < 2.0
+    log = env.unwrapped.episode_log
+    assert set(log) >= {"t", "lambda_s", "lambda_v", "x_s", "x_ref"}
+    env.close()
+
+
+def test_agent_mode_with_a_scripted_operator():
+    env = gym.make(ENV_ID, operator="agent", duration=1.5)
+    u = env.unwrapped
+    obs, _ = env.reset(seed=0)
+    limit = u.master_model.torque_limit
+    while True:
+        obs, _, term, trunc, info = env.step(scripted_operator(obs, u.kin_m, limit))
+        if term or trunc:
+            break
+    m = info["episode_metrics"]
+    assert not m["unstable"] and m["contact_losses"] == 0
+    assert m["slave_force_err_final_N"] < 1.0
+    assert m["transparency_err_final_N"] < 1.0
+    # the operator moved the master 7 cm-quintic along x for 1.5 s; the slave followed on
+    # the sphere
+    x_s = u.episode_log["x_s"]
+    assert x_s[-1, 0] - x_s[0, 0] > 0.005
+    assert m["slave_cart_err_max_mm"] < 1.5
+    env.close()
+
+
+def test_gains_respect_theorem_4_1():
+    g = SLAVE_GAINS
+    for kvs in KVS_RUNS.values():
+        assert g["k_ps"] ** 2 >= 4 * kvs * g["k_is"]  # k_ps = k_vs k_ls + k_is-bar (A.75)
+    mg = MASTER_GAINS
+    assert min(mg[k] for k in ("k_vh", "k_ph", "k_ih", "zeta", "omega_n")) > 0
+
+
+def test_evaluation_cases_are_well_formed():
+    for quick in (True, False):
+        cases = evaluation_cases(quick)
+        assert any("k_vs" in c["scenario"] for c in cases)
+        for c in cases:
+            assert c["baseline"] in contactgym.list_baselines(ENV_ID)
+            assert set(c) >= {"scenario", "baseline", "env_kwargs", "reset_options", "seeds"}
+            TeleoperationEnv(**c["env_kwargs"]).close()
