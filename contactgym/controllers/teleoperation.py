@@ -171,7 +171,11 @@ class SlaveLaw:
         return tau
 
 
-#: Published slave gains (chosen as described in the env docstring / report).
+#: Published slave gains (the thesis gives none, spec 7.15). How they were chosen: k_ps and k_is
+#: as stiff as the 1 ms sample allows with margin (k_ps T^2/H_33 ~ 0.01), k_ps^2 >= 4 k_vs k_is
+#: (Theorem 4.1, A.75) for every k_vs used, so k_vs <= 200; k_Fs = 30 1/s gives a 33 ms force
+#: filter (A.24); k_vs = 60 sits mid-way in the range where the S3 run keeps contact for 15 s
+#: (k_vs = 150 loses it from ~7 s on, 200 from ~2 s). Short sweeps in the report's history.
 SLAVE_GAINS = {
     "k_ps": 4000.0,
     "k_vs": 60.0,
@@ -283,7 +287,14 @@ class HumanIntent:
         return sine_force(t, 2.0, 1.0, 1.0)[0]
 
 
-#: Master-side gains: human model (4.8), master law (4.15), virtual force (4.7).
+#: Master-side gains: human model (4.8), master law (4.15), virtual force (4.7); none is in the
+#: thesis. Only ratios matter in the reduced loop: k_ph/k_vh = 40 1/s and k_ih/k_vh = 200 1/s^2
+#: (A.80, stable for any positive values); force filter rate (k_Fiv + k_Fih)/(k_pv + k_fh) =
+#: 36 1/s (A.87). k_pv = 0.1 << k_fh: lambda_v* leans on the operator's smooth command; k_pv = 1
+#: fed the measured slave force straight back into the master's normal motion, whose Cartesian
+#: image J_m J_phiv^+ is not normal, and the loop chattered (contact lost). zeta = 1 and
+#: w_n = 6000 rad/s: virtual stiffness w_n^2 tau = 3.6e4 (kinematic units), i.e. 0.28 mm of
+#: master normal motion per 10 N (w_n = 2500: 1.9 mm; 1e4: 0.17 mm).
 MASTER_GAINS = {
     "k_vh": 1.0,
     "k_ph": 40.0,

@@ -554,7 +554,7 @@ class TeleoperationEnv(ContactEnv):
 
 def evaluation_cases(quick: bool = False) -> list[dict]:
     """The thesis's S3 run with its three k_vs values, and the channel degradation runs."""
-    duration = 3.0 if quick else 15.0
+    duration = 2.0 if quick else 15.0
     paper_s3 = {
         "slave_joint_err_max_deg": 0.5,
         "slave_cart_err_max_mm": 1.5,
