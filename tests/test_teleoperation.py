@@ -54,7 +54,8 @@ def test_check_env_both_modes(operator):
 
 def test_registered_and_baselines():
     assert ENV_ID in contactgym.env_ids()
-    assert {"paper", "paper_low_kvs", "paper_high_kvs"} <= set(contactgym.list_baselines(ENV_ID))
+    names = {"paper", "paper_low_kvs", "paper_high_kvs", "human_operator"}
+    assert names <= set(contactgym.list_baselines(ENV_ID))
 
 
 @pytest.mark.parametrize(
@@ -104,11 +105,16 @@ def test_bad_action_raises():
     env.close()
 
 
-def test_paper_baseline_refuses_agent_mode():
+def test_baselines_refuse_the_other_mode():
     env = TeleoperationEnv(operator="agent", duration=0.01)
     env.reset(seed=0)
     with pytest.raises(ValueError):
         contactgym.make_baseline(env, "paper").reset(seed=0)
+    env.close()
+    env = TeleoperationEnv(operator="human", duration=0.01)
+    env.reset(seed=0)
+    with pytest.raises(ValueError):
+        contactgym.make_baseline(env, "human_operator").reset(seed=0)
     env.close()
 
 

@@ -420,3 +420,65 @@ class MasterSide:
             )
             dq = dq + Jp[:, 0] * v_n
         return dq
+
+
+# ------------------------------------------------------------------ operator baseline
+
+
+class HumanOperator(Policy):
+    """The human model (4.8)-(4.10) as an operator policy for ``operator="agent"``.
+
+    Action = -tau_h / limit (the operator's applied torque), with
+    tau_h = Q_v (k_vh dq~_m + k_ph q~_m + k_ih int q~_m) + J_phiv^T (k_fh dl_vd + k_Fih dF_vd),
+    q~_m = q_m - IK_m(x_goal), J_phiv = (f_e^T/||f_e||) J_m from the received slave force (4.5),
+    dl_vd = lambda_v - k lambda_ds. Here the gains are real torques on the master (N m/rad,
+    N m per N of lambda), unlike the human-mode reduced loop where only ratios matter; they were
+    set from the master's size (~0.13 m links, 0.5 N m limits) and checked on the S3 path.
+    """
+
+    default_gains = {
+        "k_vh": 0.08,
+        "k_ph": 5.0,
+        "k_ih": 20.0,
+        "k_fh": 0.005,
+        "k_Fih": 0.05,
+    }
+    gain_ranges = {k: (0.0, 1e3) for k in default_gains}
+
+    def _reset(self, context):
+        if context.get("operator") != "agent":
+            raise ValueError("the 'human_operator' baseline drives the master: operator='agent'")
+        self.model = context["master_model"]
+        self.kin = RRRKinematics(self.model)
+        self.dt = context["dt"]
+        self.limit = context["master_torque_limit"]
+        self.normal = np.asarray(context["normal0"], float)
+        self.int_q = np.zeros(3)
+        self.dF = 0.0
+
+    def act(self, obs):
+        g, T = self.gains, self.dt
+        f = obs["force_feedback"]
+        mag = float(np.linalg.norm(f))
+        if mag > 0.05:
+            self.normal = f / mag  # (4.5)
+        q, dq = obs["q_m"], obs["dq_m"]
+        J_phi = (self.normal @ self.kin.jacobian(q))[None, :]
+        _, _, Q = projections(J_phi)
+        try:
+            q_d = self.kin.ik(obs["x_goal"])
+            dq_d = np.linalg.solve(self.kin.jacobian(q_d), obs["dx_goal"])
+        except (ValueError, np.linalg.LinAlgError):
+            q_d, dq_d = q, np.zeros(3)
+        e = q - q_d
+        self.int_q = self.int_q + T * e
+        tau_h = Q @ (g["k_vh"] * (dq - dq_d) + g["k_ph"] * e + g["k_ih"] * self.int_q)
+        if mag > 0.05:
+            dl = obs["lambda_v"][0] - obs["force_cmd"][0]  # (4.10)
+            self.dF += T * dl
+            tau_h = tau_h + J_phi[0] * (g["k_fh"] * dl + g["k_Fih"] * self.dF)  # (4.8) [CORR]
+        return torque_to_action(-tau_h, self.limit)
+
+
+def make_human_operator(env, **gains) -> HumanOperator:
+    return HumanOperator(env, **gains)

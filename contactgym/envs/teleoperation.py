@@ -70,6 +70,10 @@ contact loss does not end the episode (it is counted).
 ``delay_ms``, ``packet_loss``, ``surface`` ({"kind": "sphere", "center", "radius"}),
 ``start_gap`` (m, start the slave that far above the sphere top; default 0).
 
+Baselines: ``"paper"`` (slave law (4.11)-(4.14), k_vs = 60), ``"paper_low_kvs"`` (k_vs = 10)
+and ``"paper_high_kvs"`` (k_vs = 120) for ``operator="human"``; ``"human_operator"`` (the
+human model (4.8)-(4.10) as a torque policy on the master) for ``operator="agent"``.
+
 Metrics (``info["episode_metrics"]``): slave_joint_err_max_deg, slave_cart_err_max_mm (slave
 vs the received reference projected on the true sphere, whole run), slave_force_err_final_N
 (max |lambda_s - force_ref| over the last 20 %), transparency_err_final_N (max |lambda_v -
@@ -201,6 +205,7 @@ class TeleoperationEnv(ContactEnv):
         "paper": "contactgym.controllers.teleoperation:make_paper",
         "paper_low_kvs": "contactgym.controllers.teleoperation:make_paper_low_kvs",
         "paper_high_kvs": "contactgym.controllers.teleoperation:make_paper_high_kvs",
+        "human_operator": "contactgym.controllers.teleoperation:make_human_operator",
     }
     reset_option_keys = frozenset({"delay_ms", "packet_loss", "surface", "start_gap"})
     camera = {"eye": (1.3, -0.9, 0.9), "target": (0.3, 0.3, 0.2), "up": (0.0, 0.0, 1.0)}
@@ -581,6 +586,16 @@ def evaluation_cases(quick: bool = False) -> list[dict]:
                 else {"qualitative": "larger k_vs: better position, worse force"},
             }
         )
+    cases.append(
+        {
+            "scenario": "S3 operator='agent', human model (4.8) as the operator policy",
+            "baseline": "human_operator",
+            "env_kwargs": {"duration": duration, "operator": "agent"},
+            "reset_options": {},
+            "seeds": [0],
+            "paper": dict(paper_s3),
+        }
+    )
     channel = [(0, 0.1), (10, 0.0), (10, 0.1), (50, 0.0), (50, 0.1)]
     if quick:
         channel = [(10, 0.1), (50, 0.1)]

@@ -70,7 +70,7 @@ def degradation_table(runs) -> str:
     rows = {}
     for case, _, metrics, _ in runs:
         kw = case["env_kwargs"]
-        if _is_kvs(case) and case["baseline"] != "paper":
+        if (_is_kvs(case) and case["baseline"] != "paper") or "operator" in case["env_kwargs"]:
             continue
         key = (float(kw.get("delay_ms", 0.0)), float(kw.get("packet_loss", 0.0)))
         rows.setdefault(key, []).append(metrics)
@@ -107,7 +107,7 @@ def plot(runs, out_dir) -> list[str]:
     kvs = [r for r in runs if _is_kvs(r[0])]
     if kvs:
         # Fig. 5.19 analogue: slave position errors for the three k_vs runs
-        fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+        fig, axes = plt.subplots(3, 1, figsize=(8, 8))
         for case, _seed, _, log in kvs:
             t = log["t"]
             ce = np.linalg.norm(log["x_s"] - log["x_target"], axis=1) * 1e3
@@ -115,13 +115,18 @@ def plot(runs, out_dir) -> list[str]:
             label = case["scenario"].split(", ")[-1]
             axes[0].plot(t, ce, label=label)
             axes[1].plot(t, je, label=label)
+            early = t <= 0.3
+            axes[2].plot(t[early], ce[early], label=label)
         axes[0].set_ylabel("Cartesian error (mm)")
         axes[1].set_ylabel("max joint error (deg)")
-        axes[1].set_xlabel("t (s)")
+        axes[2].set_ylabel("Cartesian error, first 0.3 s (mm)")
+        axes[2].set_xlabel("t (s)")
         for ax in axes:
-            ax.set_yscale("log")
-            ax.legend()
+            ax.legend(fontsize=7)
             ax.grid(True, alpha=0.3)
+        axes[0].set_yscale("log")
+        axes[1].set_yscale("log")
+        fig.tight_layout()
         fig.suptitle("S3 slave position error vs k_vs (thesis Fig. 5.19 analogue)")
         p = os.path.join(out_dir, "teleop_position_kvs.png")
         fig.savefig(p, dpi=110)
@@ -199,7 +204,12 @@ def plot(runs, out_dir) -> list[str]:
         plt.close(fig)
         paths.append(p)
 
-    chan = [r for r in runs if not _is_kvs(r[0]) or r[0]["baseline"] == "paper"]
+    chan = [
+        r
+        for r in runs
+        if (not _is_kvs(r[0]) or r[0]["baseline"] == "paper")
+        and "operator" not in r[0]["env_kwargs"]
+    ]
     if chan:
         fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
         for case, seed, _, log in chan:
@@ -258,6 +268,11 @@ def main(argv=None):
     print(comparison_table(runs))
     print()
     print(degradation_table(runs))
+    for case, seed, m, _ in runs:
+        if "operator" in case["env_kwargs"]:
+            print(f"\n{case['scenario']} (seed {seed}):")
+            for k in TABLE_KEYS:
+                print(f"  {k}: {_fmt(m[k])}")
     for p in plot(runs, out_dir):
         print("wrote", p)
 
