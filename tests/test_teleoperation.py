@@ -322,3 +322,23 @@ def test_evaluation_cases_are_well_formed():
             assert c["baseline"] in contactgym.list_baselines(ENV_ID)
             assert set(c) >= {"scenario", "baseline", "env_kwargs", "reset_options", "seeds"}
             TeleoperationEnv(**c["env_kwargs"]).close()
+
+
+def test_kvs_trade_off_short_version():
+    """Larger k_vs: smaller position transient, larger force transient (thesis Fig. 5.19-5.20;
+    the full 15 s runs are in evaluation_cases)."""
+    metrics = {}
+    for name in ("paper_low_kvs", "paper_high_kvs"):
+        env = gym.make(ENV_ID, duration=0.3)
+        obs, _ = env.reset(seed=0)
+        policy = contactgym.make_baseline(env, name)
+        policy.reset(seed=0)
+        while True:
+            obs, _, term, trunc, info = env.step(policy(obs))
+            if term or trunc:
+                break
+        metrics[name] = info["episode_metrics"]
+        env.close()
+    low, high = metrics["paper_low_kvs"], metrics["paper_high_kvs"]
+    assert high["slave_cart_err_transient_mm"] < low["slave_cart_err_transient_mm"]
+    assert high["slave_force_err_transient_N"] > low["slave_force_err_transient_N"]
