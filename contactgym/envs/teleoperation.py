@@ -56,7 +56,10 @@ path instead of the received reference and k lambda_ds as force target. -100 if 
 
 ## Starting State
 Slave at rest at IK_s(0.45, 0, 0.25) (elbow up), tip centre on the sphere (not yet loaded);
-master at rest at its neutral point. No randomness except the packet drops.
+with the table's A465 lengths (d1, a2, a3) = (0.33, 0.305, 0.53) m that is q0 = (0, 75.6,
+-120.7) deg, so no base offset is needed (the lengths are read through the model; an
+unreachable start raises ValueError at reset). Master at rest at its neutral point. No
+randomness except the packet drops.
 
 ## Episode End
 Truncated at ``duration`` (15 s: t_f = 10 s, run 15 s, spec 7.14). Terminated with
