@@ -9,5 +9,6 @@ _ENVS = "contactgym.envs"
 #: env id -> entry point "module:Class"
 ENTRY_POINTS: dict[str, str] = {
     "contactgym/SurfaceTracking-v0": f"{_ENVS}.surface_tracking:SurfaceTrackingEnv",
+    "contactgym/Teleoperation-v0": f"{_ENVS}.teleoperation:TeleoperationEnv",
     "contactgym/CartesianRegulation-v0": f"{_ENVS}.cartesian_regulation:CartesianRegulationEnv",
 }
