@@ -132,7 +132,8 @@ def test_physics_blow_up_ends_with_unstable_flag(env_id):
     for body in range(client.getNumBodies()):
         for j in range(client.getNumJoints(body)):
             if client.getJointInfo(body, j)[2] != pybullet.JOINT_FIXED:
-                client.resetJointState(body, j, 1e6, 1e12)
+                # a blown-up integrator: the joint velocities become NaN
+                client.resetJointState(body, j, 0.3, float("nan"))
     for _ in range(50):
         obs, r, term, trunc, info = env.step(np.zeros(env.action_space.shape, np.float32))
         assert all(np.all(np.isfinite(v)) for v in obs.values())
