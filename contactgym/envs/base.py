@@ -82,6 +82,7 @@ class ContactEnv(gym.Env):
         self._steps = 0
         self._last_obs = None
         self._last_render_wall = None
+        self._obs_bounds = None  # flattened observation bounds, built on first use
 
     # ------------------------------------------------------------------ hooks
     def _build(self, options: dict) -> None:
@@ -214,21 +215,29 @@ class ContactEnv(gym.Env):
         return obs, reward, terminated, truncated, info
 
     def _sane(self, obs) -> bool:
-        """Finite, below ``max_abs_observation`` and inside the finite bounds of the space: an
-        observation that breaks these means the physics blew up."""
-        if not self._finite(obs):
-            return False
+        """Finite, within +-``max_abs_observation`` and inside the finite bounds of the space: an
+        observation that breaks these means the physics blew up. One vectorised check per step."""
+        if self._obs_bounds is None:
+            self._obs_bounds = self._flat_bounds()
+        keys, low, high = self._obs_bounds
+        flat = np.concatenate([np.ravel(obs[k]) for k in keys]) if keys else np.ravel(obs)
+        # NaN fails both comparisons, so this also catches non-finite entries
+        return bool(np.all((flat >= low) & (flat <= high)))
+
+    def _flat_bounds(self):
         space = self.observation_space
-        items = obs.items() if isinstance(obs, dict) else [(None, obs)]
-        for key, value in items:
-            v = np.asarray(value)
-            if v.dtype.kind == "f" and np.any(np.abs(v) > self.max_abs_observation):
-                return False
-            box = space[key] if key is not None else space
-            if isinstance(box, spaces.Box) and box.is_bounded("both"):
-                if np.any(v < box.low) or np.any(v > box.high):
-                    return False
-        return True
+        subspaces = (
+            list(space.spaces.items()) if isinstance(space, spaces.Dict) else [(None, space)]
+        )
+        lows, highs = [], []
+        for _, box in subspaces:
+            lo = np.ravel(np.asarray(box.low, float)) if isinstance(box, spaces.Box) else -np.inf
+            hi = np.ravel(np.asarray(box.high, float)) if isinstance(box, spaces.Box) else np.inf
+            size = int(np.prod(box.shape)) if box.shape else 1
+            lows.append(np.maximum(np.broadcast_to(lo, (size,)), -self.max_abs_observation))
+            highs.append(np.minimum(np.broadcast_to(hi, (size,)), self.max_abs_observation))
+        keys = [k for k, _ in subspaces] if isinstance(space, spaces.Dict) else []
+        return keys, np.concatenate(lows), np.concatenate(highs)
 
     @staticmethod
     def _finite(obs) -> bool:

@@ -29,6 +29,7 @@ class Robot:
     ):
         self.world = world
         self.client = world.client
+        self.cid = world.cid
         self.name = name
         self.body = world.load_urdf(urdf_path(name), base_xyz, base_yaw)
         c = self.client
@@ -60,8 +61,9 @@ class Robot:
 
     def state(self) -> tuple[np.ndarray, np.ndarray]:
         """Joint positions and velocities, (n,) each."""
-        states = self.client.getJointStates(self.body, self.joint_ids)
-        return (np.array([s[0] for s in states]), np.array([s[1] for s in states]))
+        states = pybullet.getJointStates(self.body, self.joint_ids, physicsClientId=self.cid)
+        q, dq = zip(*[s[:2] for s in states], strict=True)
+        return np.array(q), np.array(dq)
 
     def set_torques(self, tau) -> None:
         self._torque = [float(t) for t in tau]
@@ -71,8 +73,12 @@ class Robot:
         return np.array(self._torque)
 
     def _send_torques(self) -> None:
-        self.client.setJointMotorControlArray(
-            self.body, self.joint_ids, pybullet.TORQUE_CONTROL, forces=self._torque
+        pybullet.setJointMotorControlArray(
+            self.body,
+            self.joint_ids,
+            pybullet.TORQUE_CONTROL,
+            forces=self._torque,
+            physicsClientId=self.cid,
         )
 
     def link_pose(self, link: int | None = None):

@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import pybullet
 
 
 @dataclass
@@ -43,15 +44,15 @@ class ContactSensor:
 
     def __init__(self, world, robot_body: int, link: int, other_body: int | None = None):
         self.client = world.client
+        self._query = {"bodyA": robot_body, "linkIndexA": link, "physicsClientId": world.cid}
+        if other_body is not None:
+            self._query["bodyB"] = other_body
         self.robot_body = robot_body
         self.link = link
         self.other_body = other_body
 
     def read(self) -> ContactReading:
-        kwargs = {"bodyA": self.robot_body, "linkIndexA": self.link}
-        if self.other_body is not None:
-            kwargs["bodyB"] = self.other_body
-        points = self.client.getContactPoints(**kwargs)
+        points = pybullet.getContactPoints(**self._query)
         if not points:
             return ContactReading(
                 *(np.copy(v) if isinstance(v, np.ndarray) else v for v in _NO_CONTACT)

@@ -71,6 +71,8 @@ class World:
         self.settings = settings
         self.gui = gui
         self.client = BulletClient(connection_mode=pybullet.GUI if gui else pybullet.DIRECT)
+        #: the client id, for hot-path calls that bypass BulletClient's per-call wrapping
+        self.cid = self.client._client
         self._pre_step = []
         self.time = 0.0
         self.physics_steps = 0
@@ -125,11 +127,12 @@ class World:
     def step(self, n: int | None = None) -> None:
         """Advance ``n`` physics steps (default: one control period)."""
         n = self.settings.steps_per_control if n is None else n
-        step = self.client.stepSimulation
+        cid = self.cid
+        pre_step = self._pre_step
         for _ in range(n):
-            for fn in self._pre_step:
+            for fn in pre_step:
                 fn()
-            step()
+            pybullet.stepSimulation(physicsClientId=cid)
         self.physics_steps += n
         self.time = self.physics_steps * self.settings.dt
 
