@@ -8,7 +8,7 @@
     <inertial><origin xyz="0 0 0" rpy="0 0 0"/><mass value="0"/><inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial>
   </link>
   <link name="waist">
-    <inertial><origin xyz="0 0 0.127" rpy="0 0 0"/><mass value="4"/><inertia ixx="0.05" ixy="0" ixz="0" iyy="0.05" iyz="0" izz="0.05"/></inertial>
+    <inertial><origin xyz="0 0 0.127" rpy="0 0 0"/><mass value="4"/><inertia ixx="0.05" ixy="0" ixz="0" iyy="0.05" iyz="0" izz="1.05"/></inertial>
     <visual><origin xyz="0 0 0.127" rpy="0 0 0"/><geometry><cylinder radius="0.05" length="0.254"/></geometry><material name="grey"/></visual>
   </link>
   <joint name="joint_waist" type="revolute">
@@ -19,7 +19,7 @@
     <dynamics damping="2" friction="0"/>
   </joint>
   <link name="upper_arm">
-    <inertial><origin xyz="0.127 0 0" rpy="0 0 0"/><mass value="3"/><inertia ixx="0.0016129" ixy="0" ixz="0" iyy="0.016129" iyz="0" izz="0.016129"/></inertial>
+    <inertial><origin xyz="0.127 0 0" rpy="0 0 0"/><mass value="3"/><inertia ixx="0.1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial>
     <visual><origin xyz="0.127 0 0" rpy="0 0 0"/><geometry><box size="0.254 0.05 0.05"/></geometry><material name="orange"/></visual>
   </link>
   <joint name="joint_upper_arm" type="revolute">
@@ -30,7 +30,7 @@
     <dynamics damping="2" friction="0"/>
   </joint>
   <link name="forearm">
-    <inertial><origin xyz="0.202 0 0" rpy="0 0 0"/><mass value="2"/><inertia ixx="0.002720266667" ixy="0" ixz="0" iyy="0.02720266667" iyz="0" izz="0.02720266667"/></inertial>
+    <inertial><origin xyz="0.202 0 0" rpy="0 0 0"/><mass value="2"/><inertia ixx="0.05" ixy="0" ixz="0" iyy="0.5" iyz="0" izz="0.5"/></inertial>
     <visual><origin xyz="0.202 0 0" rpy="0 0 0"/><geometry><box size="0.404 0.04 0.04"/></geometry><material name="grey"/></visual>
   </link>
   <joint name="joint_forearm" type="revolute">
@@ -42,8 +42,8 @@
   </joint>
   <link name="tip">
     <inertial><origin xyz="0 0 0" rpy="0 0 0"/><mass value="0"/><inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial>
-    <visual><origin xyz="0 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.08 0.08"/></geometry><material name="orange"/></visual>
-    <collision><origin xyz="0 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.08 0.08"/></geometry></collision>
+    <visual><origin xyz="0 0 0" rpy="0 0 0"/><geometry><sphere radius="0.02"/></geometry><material name="orange"/></visual>
+    <collision><origin xyz="0 0 0" rpy="0 0 0"/><geometry><sphere radius="0.02"/></geometry></collision>
   </link>
   <joint name="joint_tip" type="fixed">
     <parent link="forearm"/><child link="tip"/>

@@ -8,7 +8,7 @@
     <inertial><origin xyz="0 0 0" rpy="0 0 0"/><mass value="0"/><inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial>
   </link>
   <link name="waist">
-    <inertial><origin xyz="0 0 0.165" rpy="0 0 0"/><mass value="10"/><inertia ixx="0.3" ixy="0" ixz="0" iyy="0.3" iyz="0" izz="0.3"/></inertial>
+    <inertial><origin xyz="0 0 0.165" rpy="0 0 0"/><mass value="10"/><inertia ixx="0.3" ixy="0" ixz="0" iyy="0.3" iyz="0" izz="3.3"/></inertial>
     <visual><origin xyz="0 0 0.165" rpy="0 0 0"/><geometry><cylinder radius="0.05" length="0.33"/></geometry><material name="grey"/></visual>
   </link>
   <joint name="joint_waist" type="revolute">
@@ -19,7 +19,7 @@
     <dynamics damping="5" friction="0"/>
   </joint>
   <link name="upper_arm">
-    <inertial><origin xyz="0.1525 0 0" rpy="0 0 0"/><mass value="8"/><inertia ixx="0.006201666667" ixy="0" ixz="0" iyy="0.06201666667" iyz="0" izz="0.06201666667"/></inertial>
+    <inertial><origin xyz="0.1525 0 0" rpy="0 0 0"/><mass value="8"/><inertia ixx="0.3" ixy="0" ixz="0" iyy="3" iyz="0" izz="3"/></inertial>
     <visual><origin xyz="0.1525 0 0" rpy="0 0 0"/><geometry><box size="0.305 0.05 0.05"/></geometry><material name="orange"/></visual>
   </link>
   <joint name="joint_upper_arm" type="revolute">
@@ -30,7 +30,7 @@
     <dynamics damping="5" friction="0"/>
   </joint>
   <link name="forearm">
-    <inertial><origin xyz="0.265 0 0" rpy="0 0 0"/><mass value="5"/><inertia ixx="0.01170416667" ixy="0" ixz="0" iyy="0.1170416667" iyz="0" izz="0.1170416667"/></inertial>
+    <inertial><origin xyz="0.265 0 0" rpy="0 0 0"/><mass value="5"/><inertia ixx="0.15" ixy="0" ixz="0" iyy="1.5" iyz="0" izz="1.5"/></inertial>
     <visual><origin xyz="0.265 0 0" rpy="0 0 0"/><geometry><box size="0.53 0.04 0.04"/></geometry><material name="grey"/></visual>
   </link>
   <joint name="joint_forearm" type="revolute">
@@ -42,8 +42,8 @@
   </joint>
   <link name="tip">
     <inertial><origin xyz="0 0 0" rpy="0 0 0"/><mass value="0"/><inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial>
-    <visual><origin xyz="0 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.08 0.08"/></geometry><material name="orange"/></visual>
-    <collision><origin xyz="0 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.08 0.08"/></geometry></collision>
+    <visual><origin xyz="0 0 0" rpy="0 0 0"/><geometry><sphere radius="0.02"/></geometry><material name="orange"/></visual>
+    <collision><origin xyz="0 0 0" rpy="0 0 0"/><geometry><sphere radius="0.02"/></geometry></collision>
   </link>
   <joint name="joint_tip" type="fixed">
     <parent link="forearm"/><child link="tip"/>

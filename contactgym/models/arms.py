@@ -24,6 +24,9 @@ from .chain import ChainModel, ChainSpec, LinkSpec
 
 G0 = 9.81
 
+#: Radius (m) of the rounded gripper pad of the spatial A465/A255 ``tip="pad"`` variants.
+PAD_RADIUS = 0.02
+
 # ------------------------------------------------------------------ parameter tables
 
 #: Thesis Table B.2 (link) and B.1 (DH) values of the planar A465.
@@ -102,8 +105,13 @@ def _anthropomorphic_spec(
     m1, m2, m3 = masses
     tip_r = 0.012
     if tip == "pad":
-        tip_collision = ("box", (0.01, 0.08, 0.08), (0.0, 0.0, 0.0))
-        tip_visual = ("box", (0.01, 0.08, 0.08), (0.0, 0.0, 0.0))
+        # A rounded rubber fingertip pad (spherical cap), not a flat plate: with 3 joints the pad
+        # orientation follows the forearm pitch, so a flat plate would touch the object with an
+        # edge whose contact points flicker as the pitch changes. A sphere gives one contact point
+        # with its normal along the object's face whatever the pitch (spec 000, our choice).
+        tip_r = PAD_RADIUS
+        tip_collision = ("sphere", (tip_r,), (0.0, 0.0, 0.0))
+        tip_visual = ("sphere", (tip_r,), (0.0, 0.0, 0.0))
     else:
         tip_collision = ("sphere", (tip_r,), (0.0, 0.0, 0.0))
         tip_visual = ("sphere", (tip_r,), (0.0, 0.0, 0.0))
@@ -165,7 +173,12 @@ def spatial_a465_spec(tip: str = "sphere") -> ChainSpec:
         a2=0.305,
         a3=0.53,
         masses=(10.0, 8.0, 5.0),
-        inertias=((0.3, 0.3, 0.3), _rod_inertia(8.0, 0.305), _rod_inertia(5.0, 0.53)),
+        # The link inertias include the reflected motor/gear inertia of the spec 000.5 table
+        # (diag(3, 3, 1.5) kg m^2), lumped into the moment about each joint axis (y for the
+        # shoulder and elbow, z for the waist) because PyBullet has no rotor inertia. Without it
+        # K_R T_s / lambda_min(H) ~ 4 at the paper's K_R1 = 60, T_s = 9 ms and the sampled
+        # velocity loop diverges (spec 000.5).
+        inertias=((0.3, 0.3, 3.3), (0.3, 3.0, 3.0), (0.15, 1.5, 1.5)),
         damping=(5.0, 5.0, 2.0),
         torque_limit=(150.0, 200.0, 100.0),
         tip=tip,
@@ -181,7 +194,8 @@ def spatial_a255_spec(tip: str = "sphere") -> ChainSpec:
         a2=0.254,
         a3=0.404,
         masses=(4.0, 3.0, 2.0),
-        inertias=((0.05, 0.05, 0.05), _rod_inertia(3.0, 0.254), _rod_inertia(2.0, 0.404)),
+        # reflected motor inertia diag(1, 1, 0.5) kg m^2 lumped into the links (see the A465)
+        inertias=((0.05, 0.05, 1.05), (0.1, 1.0, 1.0), (0.05, 0.5, 0.5)),
         damping=(2.0, 2.0, 1.0),
         torque_limit=(60.0, 80.0, 40.0),
         tip=tip,

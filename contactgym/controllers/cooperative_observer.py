@@ -1,0 +1,390 @@
+"""Decentralised position/force controller-observer for cooperative robots (paper 000), numpy only.
+
+One law per arm, equations (9)-(24) of Arteaga, Gudino-Lau & Maya-Ortiz (2007) with the
+reconstructions of spec 000.2 (Q = I - J^+ J [A1], q'_o = q^' - Lambda z [A2, (15)], the first term
+of (18) along q^' [A3]):
+
+    (9)   q'_r  = Q (q'_d - Lambda (q^ - q_d)) + J^+ (p'_d - beta dp + xi_bar phi_f + xi dF)
+    (18)  q''_r = Q (q''_d - Lambda (q^' - q'_d)) + J^+ (p''_d - beta dp' + xi_bar zeta + xi dlam)
+                  + Q'(q, q'_o) (q'_d - Lambda (q^ - q_d)) + J^+'(q, q'_o) (p'_d - beta dp + ...)
+    (21)  tau   = H q''_r + C(q, q'_r) q'_r + D q'_r + g - K_R (q'_o - q'_r)
+                  - J_phi^T (lam_d + zeta / B - K_F dF)
+    (23)  q^'   = v + Lambda z + k_d z,        (24)  v' = q''_r + k_d Lambda z,      z = q - q^
+    (11)  dF = int (lam - lam_d),  (12)-(14)  w' = -A w + dlam, phi_f = B w, zeta = -A phi_f + B dlam
+
+Q' and J^+' along the observer velocity q'_o are computed analytically from J_phi' (spec 000.2,
+:func:`contactgym.models.projections.projections_dot`); no signal is differentiated numerically.
+In free motion (before the grasp and after the release) Q = I and J_phi = 0 (spec 000.2).
+
+``velocity="numdiff"`` is the comparison of the paper's introduction: the same law fed with a
+filtered backward difference of q instead of the observer (q^ = q, z = 0, q'_o = q^' = the
+filtered difference).
+
+H q''_r + C(q, q'_r) q'_r + g is evaluated in one recursive Newton-Euler pass (:func:`rnea`): the
+product C(q, v) v is the same for every factorisation of the Coriolis terms, so this equals (21)
+with the Christoffel C, at a tenth of the cost of forming H and C from the table model.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..models.chain import _rot_axis, _rot_rpy
+from ..models.projections import projections, projections_dot
+from .base import Policy, torque_to_action
+
+_CS = 1e-30  # complex-step size
+
+
+def _cross(a, b):
+    """3-vector cross product (np.cross is ~10x slower on tiny arrays)."""
+    return np.array(
+        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    )
+
+
+class FastArm:
+    """Closed-form kinematics and an RNEA for the RRR arms of :class:`AnthropomorphicModel`.
+
+    Waist about +z, shoulder and elbow about -y (spec table ``_anthropomorphic_spec``). Positions
+    are of the tip-link origin in the world frame; ``jacobian`` is (3, 3); everything is checked
+    against the table model in the tests. Complex-step safe.
+    """
+
+    def __init__(self, model):
+        self.model = model
+        self.d1, self.a2, self.a3 = model.d1, model.a2, model.a3
+        self.base = np.asarray(model.base_xyz, float)
+        self.R = np.asarray(model.base_R, float)
+        self.D = np.asarray(model.D, float)
+        spec = model.spec
+        self._links = []
+        for link in spec.links:
+            if link.joint == "prismatic":
+                raise ValueError("FastArm handles revolute chains only")
+            if link.mass <= 0.0 and link.joint == "fixed":
+                continue
+            self._links.append(
+                (
+                    link.joint == "revolute",
+                    np.asarray(link.origin_xyz, float),
+                    _rot_rpy(link.origin_rpy),
+                    np.asarray(link.axis, float),
+                    link.mass,
+                    np.asarray(link.com, float),
+                    np.asarray(link.inertia, float),
+                )
+            )
+        self.g0 = np.asarray(spec.gravity, float)
+
+    # ------------------------------------------------------------------ kinematics
+    def _local(self, q):
+        c1, s1 = np.cos(q[0]), np.sin(q[0])
+        s2, c2 = np.sin(q[1]), np.cos(q[1])
+        s23, c23 = np.sin(q[1] + q[2]), np.cos(q[1] + q[2])
+        r = self.a2 * c2 + self.a3 * c23
+        h = self.d1 + self.a2 * s2 + self.a3 * s23
+        return c1, s1, r, h, s2, c2, s23, c23
+
+    def fk(self, q):
+        """Tip-link origin in the world frame, (3,)."""
+        c1, s1, r, h, *_ = self._local(q)
+        return self.base + self.R @ np.array([r * c1, r * s1, h])
+
+    def jacobian(self, q):
+        """d fk / dq in the world frame, (3, 3)."""
+        c1, s1, r, h, s2, c2, s23, c23 = self._local(q)
+        dr2 = -(self.a2 * s2 + self.a3 * s23)
+        dr3 = -self.a3 * s23
+        Jl = np.array(
+            [
+                [-r * s1, dr2 * c1, dr3 * c1],
+                [r * c1, dr2 * s1, dr3 * s1],
+                [0.0 * r, r, self.a3 * c23],
+            ]
+        )
+        return self.R @ Jl
+
+    def jacobian_dot(self, q, u):
+        """Directional derivative sum_k dJ/dq_k u_k (dJ/dt when q' = u), by complex step."""
+        qc = np.asarray(q, float) + 1j * _CS * np.asarray(u, float)
+        return self.jacobian(qc).imag / _CS
+
+    def ik(self, x):
+        return self.model.ik(x)
+
+    # -------------------------------------------------------------------- dynamics
+    def rnea(self, q, dq, ddq):
+        """H(q) ddq + C(q, dq) dq + g(q) (no friction), recursive Newton-Euler, (3,)."""
+        R = np.eye(3)
+        p = np.zeros(3)
+        w = np.zeros(3)
+        dw = np.zeros(3)
+        a = -self.g0  # base accelerating upwards = gravity
+        frames = []
+        k = 0
+        for revolute, origin, R_o, axis, mass, com, inertia in self._links:
+            p_new = p + R @ origin
+            d = p_new - p
+            a = a + _cross(dw, d) + _cross(w, _cross(w, d))
+            R = R @ R_o
+            if revolute:
+                R = R @ _rot_axis(axis, q[k])
+                z = R @ axis
+                dw = dw + z * ddq[k] + _cross(w, z * dq[k])
+                w = w + z * dq[k]
+                k += 1
+            else:
+                z = None
+            p = p_new
+            c = R @ com
+            ac = a + _cross(dw, c) + _cross(w, _cross(w, c))
+            Iw = R @ np.diag(inertia) @ R.T
+            F = mass * ac
+            N = Iw @ dw + _cross(w, Iw @ w)
+            frames.append((p, z, c, F, N))
+        tau = np.zeros(k)
+        f_next = np.zeros(3)
+        n_next = np.zeros(3)
+        p_next = None
+        for i in range(len(frames) - 1, -1, -1):
+            p, z, c, F, N = frames[i]
+            n = N + _cross(c, F) + n_next
+            if p_next is not None:
+                n = n + _cross(p_next - p, f_next)
+            f_next = F + f_next
+            n_next = n
+            p_next = p
+            if z is not None:
+                k -= 1
+                tau[k] = z @ n
+        return tau
+
+    def gravity(self, q):
+        return self.rnea(q, np.zeros(3), np.zeros(3))
+
+
+class CooperativeArmLaw:
+    """The controller-observer of one arm (index i of paper 000 dropped).
+
+    Args:
+        arm: :class:`FastArm` of the robot.
+        sign: +1 for phi = x - b, -1 for phi = b - x (spec A6: compression positive).
+        plane: b (m), the constraint plane x = b of the pad point.
+        pad_offset: world vector from the tip-link origin to the pad's contact point (3,).
+        dt: control period T_s (s).
+        gains: dict with Lambda, K_R (3,), k_d, K_F, xi, xi_bar, A, B, beta.
+        velocity: "observer" or "numdiff"; filter_tc: low-pass time constant of "numdiff" (s).
+    """
+
+    def __init__(self, arm, sign, plane, pad_offset, dt, gains, velocity="observer", filter_tc=0.02):
+        if velocity not in ("observer", "numdiff"):
+            raise ValueError(f"velocity must be 'observer' or 'numdiff', got {velocity!r}")
+        self.arm = arm
+        self.sign = float(sign)
+        self.plane = float(plane)
+        self.offset = np.asarray(pad_offset, float)
+        self.dt = float(dt)
+        self.g = gains
+        self.velocity = velocity
+        self.filter_tc = float(filter_tc)
+        self.q_hat = None
+
+    def reset(self, q0):
+        self.q_hat = np.array(q0, float)  # initial q^ = q(0), v = 0 (spec 000.2)
+        self.v = np.zeros(3)
+        self.w = 0.0
+        self.dF = 0.0
+        self.constrained = False
+        self.q_prev = np.array(q0, float)
+        self.dq_filt = np.zeros(3)
+        self.z = np.zeros(3)
+        self.dq_o = np.zeros(3)
+
+    def references(self, x_d, dx_d, ddx_d):
+        """q_d = IK(x_d), q'_d = J^-1 x'_d, q''_d = J^-1 (x''_d - J' q'_d) (spec 000.2)."""
+        q_d = self.arm.ik(np.asarray(x_d, float) - self.offset)
+        J = self.arm.jacobian(q_d)
+        dq_d = np.linalg.solve(J, dx_d)
+        ddq_d = np.linalg.solve(J, ddx_d - self.arm.jacobian_dot(q_d, dq_d) @ dq_d)
+        return q_d, dq_d, ddq_d
+
+    def torque(self, q, lam, x_d, dx_d, ddx_d, lam_d, constrained):
+        g = self.g
+        k, kd, T = g["Lambda"], g["k_d"], self.dt
+        K_R = np.asarray(g["K_R"], float)
+        if constrained and not self.constrained:
+            self.w, self.dF = 0.0, 0.0  # contact onset: w = 0, dF = 0 (spec 000.2)
+        self.constrained = constrained
+        q_d, dq_d, ddq_d = self.references(x_d, dx_d, ddx_d)
+        if self.velocity == "observer":
+            z = q - self.q_hat  # (6)
+            dq_hat = self.v + (k + kd) * z  # (23)
+            dq_o = dq_hat - k * z  # (15) [R]
+        else:
+            alpha = T / (T + self.filter_tc)
+            self.dq_filt = self.dq_filt + alpha * ((q - self.q_prev) / T - self.dq_filt)
+            self.q_prev = np.array(q, float)
+            self.q_hat = np.array(q, float)
+            z = np.zeros(3)
+            dq_hat = dq_o = self.dq_filt
+        a_pos = dq_d - k * (self.q_hat - q_d)
+        if constrained:
+            Jx = self.arm.jacobian(q)[0]
+            J_phi = (self.sign * Jx)[None, :]
+            J_plus, _, Q = projections(J_phi)
+            dJ_phi = (self.sign * self.arm.jacobian_dot(q, dq_o)[0])[None, :]
+            dJ_plus, dQ = projections_dot(J_phi, dJ_phi)  # along q'_o (spec 000.2)
+            dlam = lam - lam_d  # (8)
+            phi_f = g["B"] * self.w  # (13)
+            zeta = -g["A"] * phi_f + g["B"] * dlam  # (14)
+            dp = self.sign * (self.arm.fk(q)[0] + self.offset[0] - self.plane)  # (7), p_d = 0
+            b_force = -g["beta"] * dp + g["xi_bar"] * phi_f + g["xi"] * self.dF
+            J_plus = J_plus[:, 0]
+            dJ_plus = dJ_plus[:, 0]
+            dq_r = Q @ a_pos + J_plus * b_force  # (9)
+            ddq_r = (
+                Q @ (ddq_d - k * (dq_hat - dq_d))
+                + J_plus * (g["xi_bar"] * zeta + g["xi"] * dlam)  # p'' - beta dp' = 0
+                + dQ @ a_pos
+                + dJ_plus * b_force
+            )  # (18) [R]
+            f_term = J_phi[0] * (lam_d + zeta / g["B"] - g["K_F"] * self.dF)
+        else:
+            dlam = zeta = 0.0
+            dq_r = a_pos  # free motion: Q = I, J_phi = 0
+            ddq_r = ddq_d - k * (dq_hat - dq_d)
+            f_term = np.zeros(3)
+        tau = (
+            self.arm.rnea(q, dq_r, ddq_r) + self.arm.D @ dq_r - K_R * (dq_o - dq_r) - f_term
+        )  # (21)
+        # integrate the observer (23)-(24), the filter (12) and the force integral (11)
+        if self.velocity == "observer":
+            self.q_hat = self.q_hat + T * dq_hat
+            self.v = self.v + T * (ddq_r + kd * k * z)
+        if constrained:
+            eA = np.exp(-g["A"] * T)
+            self.w = eA * self.w + (1.0 - eA) / g["A"] * dlam
+            self.dF = self.dF + T * dlam
+        self.z = z
+        self.dq_o = dq_o
+        return tau
+
+
+#: The paper's gains (spec 000.3), beta = Lambda (spec A5).
+PAPER_GAINS = {
+    "Lambda_1": 21.0,
+    "Lambda_2": 23.0,
+    "K_R1": (60.0, 60.0, 60.0),
+    "K_R2": (15.0, 13.0, 13.0),
+    "k_d": 4.0,
+    "K_F": 3.5,
+    "xi": 1e-3,
+    "xi_bar": 1e-4,
+    "A": 100.0,
+    "B": 100.0,
+    "beta_1": 21.0,
+    "beta_2": 23.0,
+}
+
+_RANGES = {
+    "Lambda_1": (0.1, 200.0),
+    "Lambda_2": (0.1, 200.0),
+    "K_R1": (0.0, 1000.0),
+    "K_R2": (0.0, 1000.0),
+    "k_d": (0.0, 100.0),
+    "K_F": (0.0, 100.0),
+    "xi": (0.0, 1.0),
+    "xi_bar": (0.0, 1.0),
+    "A": (0.1, 1e4),
+    "B": (0.1, 1e4),
+    "beta_1": (0.0, 500.0),
+    "beta_2": (0.0, 500.0),
+}
+
+
+class CooperativeObserverPolicy(Policy):
+    """Paper 000's decentralised controller-observer for both arms (no velocity measurement).
+
+    Reads ``q``, ``force``, ``x_ref``, ``dx_ref``, ``ddx_ref``, ``force_ref`` and ``constrained``
+    from the observation. With ``context["shared_sensor"]`` both arms use the A465's force.
+    """
+
+    default_gains = dict(PAPER_GAINS)
+    gain_ranges = dict(_RANGES)
+    velocity = "observer"
+
+    def _arm_gains(self, i):
+        g = self.gains
+        K_R = np.broadcast_to(np.asarray(g[f"K_R{i}"], float), (3,)).copy()
+        return {
+            "Lambda": float(g[f"Lambda_{i}"]),
+            "K_R": K_R,
+            "k_d": float(g["k_d"]),
+            "K_F": float(g["K_F"]),
+            "xi": float(g["xi"]),
+            "xi_bar": float(g["xi_bar"]),
+            "A": float(g["A"]),
+            "B": float(g["B"]),
+            "beta": float(g[f"beta_{i}"]),
+        }
+
+    def _reset(self, context):
+        self.laws = []
+        for i, arm in enumerate(context["arms"]):
+            law = CooperativeArmLaw(
+                FastArm(arm["model"]),
+                arm["sign"],
+                arm["plane"],
+                arm["pad_offset"],
+                context["dt"],
+                self._arm_gains(i + 1),
+                velocity=self.velocity,
+                filter_tc=float(self.gains.get("velocity_filter_tc", 0.02)),
+            )
+            law.reset(arm["q0"])
+            self.laws.append(law)
+        self.limits = [np.asarray(a["model"].torque_limit, float) for a in context["arms"]]
+        self.shared = bool(context.get("shared_sensor", False))
+        self._diag = context.get("diagnostics")
+
+    def act(self, obs):
+        q = np.asarray(obs["q"], float)
+        lam = np.asarray(obs["force"], float)
+        constrained = bool(obs["constrained"][0] > 0.5)
+        actions = []
+        for i, law in enumerate(self.laws):
+            s = slice(3 * i, 3 * i + 3)
+            lam_i = lam[0] if self.shared else lam[i]
+            tau = law.torque(
+                q[s],
+                lam_i,
+                obs["x_ref"][s],
+                obs["dx_ref"][s],
+                obs["ddx_ref"][s],
+                float(obs["force_ref"][i]),
+                constrained,
+            )
+            actions.append(torque_to_action(tau, self.limits[i]))
+        if self._diag is not None:  # write-only diagnostics for the env's log (Fig. 5)
+            self._diag(
+                z=np.concatenate([law.z for law in self.laws]),
+                dq_o=np.concatenate([law.dq_o for law in self.laws]),
+            )
+        return np.concatenate(actions)
+
+
+class CooperativeNumdiffPolicy(CooperativeObserverPolicy):
+    """The same law with velocities from a filtered backward difference of q (no observer)."""
+
+    default_gains = dict(PAPER_GAINS, velocity_filter_tc=0.02)
+    gain_ranges = dict(_RANGES, velocity_filter_tc=(0.0, 1.0))
+    velocity = "numdiff"
+
+
+def make_observer(env, **gains):
+    return CooperativeObserverPolicy(env, **gains)
+
+
+def make_numdiff(env, **gains):
+    return CooperativeNumdiffPolicy(env, **gains)
