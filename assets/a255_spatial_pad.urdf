@@ -8,7 +8,7 @@
     <inertial><origin xyz="0 0 0" rpy="0 0 0"/><mass value="0"/><inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial>
   </link>
   <link name="waist">
-    <inertial><origin xyz="0 0 0.127" rpy="0 0 0"/><mass value="4"/><inertia ixx="0.05" ixy="0" ixz="0" iyy="0.05" iyz="0" izz="1.05"/></inertial>
+    <inertial><origin xyz="0 0 0.127" rpy="0 0 0"/><mass value="4"/><inertia ixx="0.55" ixy="0" ixz="0" iyy="0.55" iyz="0" izz="1.05"/></inertial>
     <visual><origin xyz="0 0 0.127" rpy="0 0 0"/><geometry><cylinder radius="0.05" length="0.254"/></geometry><material name="grey"/></visual>
   </link>
   <joint name="joint_waist" type="revolute">

@@ -8,7 +8,7 @@
     <inertial><origin xyz="0 0 0" rpy="0 0 0"/><mass value="0"/><inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial>
   </link>
   <link name="waist">
-    <inertial><origin xyz="0 0 0.165" rpy="0 0 0"/><mass value="10"/><inertia ixx="0.3" ixy="0" ixz="0" iyy="0.3" iyz="0" izz="3.3"/></inertial>
+    <inertial><origin xyz="0 0 0.165" rpy="0 0 0"/><mass value="10"/><inertia ixx="1.7" ixy="0" ixz="0" iyy="1.7" iyz="0" izz="3.3"/></inertial>
     <visual><origin xyz="0 0 0.165" rpy="0 0 0"/><geometry><cylinder radius="0.05" length="0.33"/></geometry><material name="grey"/></visual>
   </link>
   <joint name="joint_waist" type="revolute">

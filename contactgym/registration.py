@@ -5,4 +5,6 @@ from __future__ import annotations
 NAMESPACE = "contactgym"
 
 #: env id -> entry point "module:Class"
-ENTRY_POINTS: dict[str, str] = {}
+ENTRY_POINTS: dict[str, str] = {
+    "contactgym/CooperativeGrasp-v0": "contactgym.envs.cooperative_grasp:CooperativeGraspEnv",
+}

@@ -178,7 +178,7 @@ def spatial_a465_spec(tip: str = "sphere") -> ChainSpec:
         # shoulder and elbow, z for the waist) because PyBullet has no rotor inertia. Without it
         # K_R T_s / lambda_min(H) ~ 4 at the paper's K_R1 = 60, T_s = 9 ms and the sampled
         # velocity loop diverges (spec 000.5).
-        inertias=((0.3, 0.3, 3.3), (0.3, 3.0, 3.0), (0.15, 1.5, 1.5)),
+        inertias=((1.7, 1.7, 3.3), (0.3, 3.0, 3.0), (0.15, 1.5, 1.5)),
         damping=(5.0, 5.0, 2.0),
         torque_limit=(150.0, 200.0, 100.0),
         tip=tip,
@@ -195,7 +195,7 @@ def spatial_a255_spec(tip: str = "sphere") -> ChainSpec:
         a3=0.404,
         masses=(4.0, 3.0, 2.0),
         # reflected motor inertia diag(1, 1, 0.5) kg m^2 lumped into the links (see the A465)
-        inertias=((0.05, 0.05, 1.05), (0.1, 1.0, 1.0), (0.05, 0.5, 0.5)),
+        inertias=((0.55, 0.55, 1.05), (0.1, 1.0, 1.0), (0.05, 0.5, 0.5)),
         damping=(2.0, 2.0, 1.0),
         torque_limit=(60.0, 80.0, 40.0),
         tip=tip,

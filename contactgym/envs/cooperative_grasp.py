@@ -1,0 +1,610 @@
+"""CooperativeGrasp-v0: two arms squeeze an object between their pads and carry it (paper 000).
+
+## Description
+Paper 000 (Arteaga, Gudino-Lau & Maya-Ortiz 2007): a CRS A465 and a CRS A255 (joints 1-3 each,
+spatial RRR) hold a box 0.31 m wide between their end-effector pads and carry it around a vertical
+circle while squeezing it with a prescribed normal force, without measuring joint velocities. Each
+arm is constrained to the plane of its face of the object: phi_1 = b_1 - x_1, phi_2 = x_2 - b_2
+(compression positive, spec A6), b_1 = 0.626 m, b_2 = 0.936 m, where x_i is the x coordinate of the
+pad's contact point. The box is a real PyBullet rigid body (mass, friction) held only by friction
+at the two pads: it can slip and fall, which ends the episode.
+
+Schedule (spec 000.3 with the reconstructions A8-A10; ``schedule="full"``, times x ``time_scale``):
+
+| time (s) | motion | mode |
+|---|---|---|
+| 0-8, 8-10 | quintic from 4 cm off the faces to the grasp pose (b_i, 0, z_g), hold | free |
+| 10-15 | press, stationary; f_d = 1.5 (t - 10) | constrained |
+| 15-20 | carry up to the circle start (b_i, 0, 0.585) (quintic) | constrained |
+| 20-60 | circle in y-z, radius 0.05, centre (0, 0.535), theta = 2 pi quintic((t-20)/40); f_d = 15 + 5 sin(6 pi (t - 20)/80) | constrained |
+| 60-65 | put the box back on the table (quintic) ; f_d = 15 - 1.5 (t - 60) | constrained |
+| 65-70 | stationary, force to zero | constrained |
+| 70-78, 78-80 | release and return to the start pose, hold | free |
+
+``schedule="circle"`` (for RL, shorter): the box starts held in a fixture at the circle start,
+between pads already touching it; f_d ramps 0 -> 15 N over 0-2 s while the fixture holds it, the
+fixture is removed at 2 s and the 40 s circle runs (2-42 s), with f_d as above shifted by 18 s.
+
+## Action Space
+``Box(-1, 1, (6,), float32)``: joint torques of the A465 (joints 1-3) then the A255, normalised
+by the torque limits (150, 200, 100) and (60, 80, 40) N m. Out-of-range actions are clipped.
+
+## Observation Space
+``Dict`` of float64 Boxes:
+
+| key | shape | meaning |
+|---|---|---|
+| q | (6,) | joint positions (rad), A465 then A255 (optionally quantised, ``encoder_resolution``) |
+| force | (2,) | normal (x) component of each pad's contact force (N, compression positive), noisy |
+| force_xyz | (6,) | full contact force on each pad, world frame (N), noisy |
+| x_ref, dx_ref, ddx_ref | (6,) each | desired pad contact points and their derivatives (m, m/s, m/s^2) |
+| force_ref | (2,) | desired normal force of each arm (N) |
+| constrained | (1,) | 1 between grasp and release (the constraint holds), else 0 |
+| time | (1,) | s |
+| dq | (6,) | joint velocities, **only** with ``velocity_observed=True`` (default False) |
+
+## Rewards
+Per step: -(||e_1|| + ||e_2||)/(10 mm) - (|dlam_1| + |dlam_2|)/(5 N) in the constrained phase
+(Cartesian pad errors e_i, force errors on the true contact force); -(||e_1|| + ||e_2||)/(10 mm)
+in free motion; -100 when the object is dropped or the simulation is unstable.
+
+## Starting State
+Both arms at rest at the start pose (full: pads 4 cm off the faces at z_g; circle: pads on the
+faces at the circle start, touching them) plus a seeded uniform offset of the start point of
++-``start_noise`` m per axis (default 0.001; along the faces only in the circle schedule). The box rests on a table (full) or in the fixture (circle).
+
+## Episode End
+Terminated when the schedule ends (success if the box was never dropped), when the box is
+dropped (``info["dropped"] = True``: the box centre is more than 3 cm away from the midpoint of
+the pads while grasped, or fell off the table), or when the physics is unstable
+(``info["unstable"]``). ``info["episode_metrics"]``: ``cart_err_rms_mm``, ``cart_err_max_mm``
+(both arms, constrained phase), ``cart_err_rms_circle_mm``, ``force_err_rms_N``/``force_err_max_N``
+(worst arm, during the circle; per arm with suffix ``_1``/``_2``), ``observer_err_max_deg`` /
+``observer_err_rms_deg`` (|q - q^| over the circle, reported by the controller; NaN for a policy
+that reports none), ``velocity_err_rms`` (rad/s), ``joint_err_max_deg``, ``dropped``,
+``unstable``, ``success``, ``completed``.
+
+## Arguments
+``gymnasium.make("contactgym/CooperativeGrasp-v0", schedule="full", time_scale=1.0,
+velocity_observed=False, shared_sensor=False, force_noise=0.1, encoder_resolution=0.0,
+z_grasp=0.485, box_mass=0.3, friction=0.8, physics=None, render_mode=None)``.
+``shared_sensor=True`` tells the controllers (via ``controller_context``) to use the A465's sensor
+for both arms, as in the paper's experiment; the observation still carries both sensors.
+``reset(options=...)`` accepts ``box_mass`` (kg), ``friction`` (pad-box Coulomb coefficient) and
+``start_noise`` (m) for domain randomisation.
+
+## Physics
+Rigid contacts (Bullet defaults), physics dt = 1 ms, 9 substeps per control period T_s = 9 ms
+(torques held), 10 solver iterations, gravity -9.81 z, restitution 0. Pads: spheres of 2 cm radius
+(rounded rubber fingertips, lateral friction 1, spinning friction 0.05, compliant contact
+K = 5e4 N/m, B = 1000 N s/m), box 0.31 x 0.08 x 0.08 m,
+0.3 kg, lateral friction ``friction`` (the pair's coefficient is the product, so ``friction``),
+spinning friction 0.05; table friction 0.5. Arms: the spec 000.5 placeholder parameters with the
+reflected motor inertia lumped into the link inertias (``contactgym.models.arms``). The force
+sensor is the normal component of the contact force between pad and box, sampled at the control
+instant, plus Gaussian noise (std ``force_noise``).
+
+## Version History
+* v0: first version.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from gymnasium import spaces
+
+from ..controllers.cooperative_observer import FastArm
+from ..models.arms import PAD_RADIUS, AnthropomorphicModel, spatial_a255_spec, spatial_a465_spec
+from ..models.trajectories import cooperative_force, quintic, quintic_segment
+from ..sim import ContactSensor, PhysicsSettings, Robot
+from .base import ContactEnv, torque_action_space, vector_box
+
+B1, B2 = 0.626, 0.936  # constraint planes [37] (m)
+A255_BASE, A255_YAW = (1.25, 0.0, 0.0), np.pi
+BOX_SIZE = (0.31, 0.08, 0.08)
+Z_TOP, RADIUS = 0.585, 0.05  # circle start (top) and radius [38]-[39]
+START_OFFSET = 0.04  # initial pads 4 cm off the faces (spec A10)
+DROP_DISTANCE = 0.03
+# Compliant rubber pads: the stiffness of spec 000.1 Model B (5e4 N/m), damping raised from its
+# 50 to 1000 N s/m (damping ratio ~0.6 against the arms' effective mass): with 50 the pad-object
+# contact mode (~55 rad/s) is far above what the velocity observer sees at T_s = 9 ms and the
+# A255 bounced on the object.
+PAD_STIFFNESS, PAD_DAMPING = 5e4, 1000.0
+
+
+class GraspSchedule:
+    """References of paper 000's experiment for both pads: (x_d, dx_d, ddx_d) (6,) each,
+    f_d (2,), constrained flag. ``kind`` "full" (80 s) or "circle" (42 s); times x ``scale``."""
+
+    def __init__(self, kind: str = "full", scale: float = 1.0, z_grasp: float = 0.485):
+        self.kind = kind
+        self.scale = float(scale)
+        self.z_g = float(z_grasp)
+        self.grasp = [np.array([B1, 0.0, self.z_g]), np.array([B2, 0.0, self.z_g])]
+        self.top = [np.array([B1, 0.0, Z_TOP]), np.array([B2, 0.0, Z_TOP])]
+        self.start = [self.grasp[0] - [START_OFFSET, 0, 0], self.grasp[1] + [START_OFFSET, 0, 0]]
+        if kind == "full":
+            self.duration, self.circle = 80.0, (20.0, 60.0)
+            self.constrained_span, self.lift_time = (10.0, 70.0), 15.0
+        else:
+            self.duration, self.circle = 42.0, (2.0, 42.0)
+            self.constrained_span, self.lift_time = (0.0, 42.0 + 1.0), 2.0
+        self.duration *= self.scale
+        self.circle = tuple(c * self.scale for c in self.circle)
+        self.lift_time *= self.scale
+
+    def is_constrained(self, t) -> bool:
+        u = t / self.scale
+        lo, hi = self.constrained_span
+        return lo <= u < hi
+
+    def force(self, t) -> float:
+        u = t / self.scale
+        if self.kind == "full":
+            return cooperative_force(u)[0]
+        if u < 2.0:
+            return 7.5 * u
+        return cooperative_force(u + 18.0)[0]
+
+    def _circle(self, u, t0):
+        s, ds, dds = quintic(u, t0, t0 + 40.0)
+        th, dth, ddth = 2 * np.pi * s, 2 * np.pi * ds, 2 * np.pi * dds
+        y, z = RADIUS * np.sin(th), Z_TOP - RADIUS + RADIUS * np.cos(th)
+        dy, dz = RADIUS * np.cos(th) * dth, -RADIUS * np.sin(th) * dth
+        ddy = -RADIUS * np.sin(th) * dth**2 + RADIUS * np.cos(th) * ddth
+        ddz = -RADIUS * np.cos(th) * dth**2 - RADIUS * np.sin(th) * ddth
+        return np.array([y, z]), np.array([dy, dz]), np.array([ddy, ddz])
+
+    def _arm(self, i, u):
+        g, top, st = self.grasp[i], self.top[i], self.start[i]
+        zero = np.zeros(3)
+        if self.kind == "circle":
+            if u < 2.0:
+                return top.copy(), zero, zero.copy()
+            p, dp, ddp = self._circle(u, 2.0)
+            return np.r_[top[0], p], np.r_[0.0, dp], np.r_[0.0, ddp]
+        if u < 10.0:
+            return quintic_segment(u, 0.0, 8.0, st, g)
+        if u < 15.0:
+            return g.copy(), zero, zero.copy()
+        if u < 20.0:
+            return quintic_segment(u, 15.0, 20.0, g, top)
+        if u < 60.0:
+            p, dp, ddp = self._circle(u, 20.0)
+            return np.r_[g[0], p], np.r_[0.0, dp], np.r_[0.0, ddp]
+        if u < 70.0:
+            return quintic_segment(u, 60.0, 65.0, top, g)
+        return quintic_segment(u, 70.0, 78.0, g, st)
+
+    def __call__(self, t):
+        u = t / self.scale
+        parts = [self._arm(i, u) for i in range(2)]
+        x = np.concatenate([p[0] for p in parts])
+        dx = np.concatenate([p[1] for p in parts]) / self.scale
+        ddx = np.concatenate([p[2] for p in parts]) / self.scale**2
+        f = self.force(t)
+        return x, dx, ddx, np.array([f, f]), self.is_constrained(t)
+
+
+def _check_positive(name, v, low=0.0, high=np.inf, inclusive_low=False):
+    try:
+        v = float(v)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a number, got {v!r}") from None
+    ok = np.isfinite(v) and (v >= low if inclusive_low else v > low) and v <= high
+    if not ok:
+        bound = "[" if inclusive_low else "("
+        raise ValueError(f"{name} must be in {bound}{low}, {high}], got {v!r}")
+    return v
+
+
+class CooperativeGraspEnv(ContactEnv):
+    __doc__ = __doc__
+
+    physics = PhysicsSettings(dt=1e-3, steps_per_control=9, solver_iterations=10)
+    baselines = {
+        "observer": "contactgym.controllers.cooperative_observer:make_observer",
+        "numdiff": "contactgym.controllers.cooperative_observer:make_numdiff",
+    }
+    reset_option_keys = frozenset({"box_mass", "friction", "start_noise"})
+    max_penetration = 0.01
+    camera = {"eye": (0.78, -1.4, 0.9), "target": (0.78, 0.0, 0.45), "up": (0.0, 0.0, 1.0)}
+
+    def __init__(
+        self,
+        render_mode: str | None = None,
+        physics: dict | None = None,
+        schedule: str = "full",
+        time_scale: float = 1.0,
+        velocity_observed: bool = False,
+        shared_sensor: bool = False,
+        force_noise: float = 0.1,
+        encoder_resolution: float = 0.0,
+        z_grasp: float = 0.485,
+        box_mass: float = 0.3,
+        friction: float = 0.8,
+    ):
+        super().__init__(render_mode=render_mode, physics=physics)
+        if schedule not in ("full", "circle"):
+            raise ValueError(f"schedule must be 'full' or 'circle', got {schedule!r}")
+        self.schedule_kind = schedule
+        self.time_scale = _check_positive("time_scale", time_scale, 0.0, 10.0)
+        self.velocity_observed = bool(velocity_observed)
+        self.shared_sensor = bool(shared_sensor)
+        self.force_noise = _check_positive("force_noise", force_noise, 0.0, 10.0, True)
+        self.encoder_resolution = _check_positive(
+            "encoder_resolution", encoder_resolution, 0.0, 0.1, True
+        )
+        self.z_grasp = _check_positive("z_grasp", z_grasp, 0.45, 0.55, True)
+        self.default_box_mass = _check_positive("box_mass", box_mass, 0.0, 5.0)
+        self.default_friction = _check_positive("friction", friction, 0.0, 3.0)
+        self.schedule = GraspSchedule(schedule, self.time_scale, self.z_grasp)
+        self.models = [
+            AnthropomorphicModel(spatial_a465_spec("pad")),
+            AnthropomorphicModel(spatial_a255_spec("pad"), base_xyz=A255_BASE, base_yaw=A255_YAW),
+        ]
+        self.fast = [FastArm(m) for m in self.models]
+        self.signs = (-1.0, 1.0)  # phi_1 = b_1 - x_1, phi_2 = x_2 - b_2 (spec A6)
+        self.planes = (B1, B2)
+        # pad contact point = tip centre + offset (the pads face each other along x)
+        self.offsets = [np.array([PAD_RADIUS, 0, 0]), np.array([-PAD_RADIUS, 0, 0])]
+        self.limits = np.concatenate([m.torque_limit for m in self.models])
+        self.action_space = torque_action_space(6)
+        obs = {
+            "q": vector_box(6),
+            "force": vector_box(2),
+            "force_xyz": vector_box(6),
+            "x_ref": vector_box(6),
+            "dx_ref": vector_box(6),
+            "ddx_ref": vector_box(6),
+            "force_ref": vector_box(2),
+            "constrained": vector_box(1, 0.0, 1.0),
+            "time": vector_box(1, 0.0, np.inf),
+        }
+        if self.velocity_observed:
+            obs["dq"] = vector_box(6)
+        self.observation_space = spaces.Dict(obs)
+
+    # ------------------------------------------------------------------ build
+    def _option(self, options, key, default, low, high):
+        if key not in options:
+            return default
+        return _check_positive(key, options[key], low, high, inclusive_low=(key == "start_noise"))
+
+    def _build(self, options):
+        w = self.world
+        c = w.client
+        self.box_mass = self._option(options, "box_mass", self.default_box_mass, 0.0, 5.0)
+        self.friction = self._option(options, "friction", self.default_friction, 0.0, 3.0)
+        start_noise = self._option(options, "start_noise", 0.001, 0.0, 0.01)
+        sch = self.schedule
+        x0, *_ = sch(0.0)
+        noise = self.np_random.uniform(-start_noise, start_noise, 6)
+        if sch.kind == "circle":  # pads exactly on the faces: perturb along the faces only
+            noise[[0, 3]] = 0.0
+        x0 = x0 + noise
+        self.robots = []
+        for i, (name, base, yaw) in enumerate(
+            (("a465_spatial_pad", (0, 0, 0), 0.0), ("a255_spatial_pad", A255_BASE, A255_YAW))
+        ):
+            q0 = self.models[i].ik(x0[3 * i : 3 * i + 3] - self.offsets[i])
+            robot = Robot(w, name, base, yaw, q0=q0, tip_friction=1.0)
+            c.changeDynamics(
+                robot.body,
+                robot.tip_link,
+                spinningFriction=0.05,
+                contactStiffness=PAD_STIFFNESS,
+                contactDamping=PAD_DAMPING,
+            )
+            self.robots.append(robot)
+        half = [s / 2 for s in BOX_SIZE]
+        z_box = self.z_grasp if sch.kind == "full" else Z_TOP
+        centre = [(B1 + B2) / 2, 0.0, z_box]
+        col = c.createCollisionShape(c.GEOM_BOX, halfExtents=half)
+        vis = c.createVisualShape(c.GEOM_BOX, halfExtents=half, rgbaColor=[0.2, 0.6, 0.3, 1])
+        self.box = c.createMultiBody(
+            baseMass=self.box_mass,
+            baseCollisionShapeIndex=col,
+            baseVisualShapeIndex=vis,
+            basePosition=centre,
+        )
+        c.changeDynamics(
+            self.box,
+            -1,
+            lateralFriction=self.friction,
+            spinningFriction=0.05,
+            restitution=0.0,
+            linearDamping=0.0,
+            angularDamping=0.0,
+        )
+        self.table = None
+        self.fixture = None
+        if sch.kind == "full":
+            top = self.z_grasp - BOX_SIZE[2] / 2
+            th = [0.08, 0.12, top / 2]
+            tcol = c.createCollisionShape(c.GEOM_BOX, halfExtents=th)
+            tvis = c.createVisualShape(c.GEOM_BOX, halfExtents=th, rgbaColor=[0.5, 0.4, 0.3, 1])
+            self.table = c.createMultiBody(0.0, tcol, tvis, [(B1 + B2) / 2, 0.0, top / 2])
+            c.changeDynamics(self.table, -1, lateralFriction=0.5, restitution=0.0)
+            self.table_top = top
+        else:
+            self.fixture = c.createConstraint(
+                self.box, -1, -1, -1, c.JOINT_FIXED, [0, 0, 0], [0, 0, 0], centre
+            )
+            self.table_top = None
+        self.sensors = [ContactSensor(w, r.body, r.tip_link, self.box) for r in self.robots]
+        self._acc = np.zeros(6)  # substep-averaged contact force of the control period
+        self._acc_n = 0
+        self._acc_depth = 0.0
+        self._substep = 0
+        w.add_pre_step(self._accumulate)
+        self.q0 = np.concatenate([r.state()[0] for r in self.robots])
+        self._dropped = False
+        self._readings = [s.read() for s in self.sensors]
+        self._depth = 0.0
+        self._noise_draws()
+        self.episode_log = {}
+        self._log = {k: [] for k in self._LOG_KEYS}
+        self._diag_log = {"t": [], "z": [], "dq_o": [], "dq": []}
+
+    _LOG_KEYS = (
+        "t", "q", "dq", "q_ref", "x", "x_ref", "force", "force_true", "force_xyz", "force_ref",
+        "tau", "box", "constrained",
+    )  # fmt: skip
+
+    def _accumulate(self, final: bool = False):
+        """Add the contact force of the substep just simulated (the sensor averages over T_s,
+        an ideal anti-aliasing filter; the first pre-step of a period has nothing new)."""
+        if self._substep > 0 or final:
+            readings = [s.read() for s in self.sensors]
+            self._acc += np.concatenate([r.force for r in readings])
+            self._acc_n += 1
+            self._acc_depth = max(self._acc_depth, *(r.penetration for r in readings))
+            self._readings = readings
+        self._substep += 1
+
+    def _noise_draws(self):
+        n = self.force_noise
+        self._noise = self.np_random.normal(0.0, n, 6) if n > 0 else np.zeros(6)
+
+    # ------------------------------------------------------------------ step
+    def _apply_action(self, a):
+        tau = a * self.limits
+        self.robots[0].set_torques(tau[:3])
+        self.robots[1].set_torques(tau[3:])
+        self._tau = tau
+        t = self.world.time + self.world.dt * self.world.settings.steps_per_control
+        if self.fixture is not None and t >= self.schedule.lift_time - 1e-9:
+            self.world.client.removeConstraint(self.fixture)
+            self.fixture = None
+
+    def _state(self):
+        qs, dqs = zip(*(r.state() for r in self.robots), strict=True)
+        return np.concatenate(qs), np.concatenate(dqs)
+
+    def _pads(self, q):
+        return np.concatenate(
+            [self.fast[i].fk(q[3 * i : 3 * i + 3]) + self.offsets[i] for i in range(2)]
+        )
+
+    def _observe(self):
+        q, dq = self._state()
+        self._q_true, self._dq_true = q, dq
+        if self._substep > 0:  # after a step: close the averaging window of this period
+            self._accumulate(final=True)
+            f_xyz = self._acc / max(1, self._acc_n)
+            self._depth = self._acc_depth
+        else:
+            self._readings = [s.read() for s in self.sensors]
+            f_xyz = np.concatenate([r.force for r in self._readings])
+            self._depth = 0.0
+        self._acc[:] = 0.0
+        self._acc_n = 0
+        self._acc_depth = 0.0
+        self._substep = 0
+        self._lam_true = np.array([-f_xyz[0], f_xyz[3]])  # normal (x) components, compression +
+        self._noise_draws()
+        f_noisy = f_xyz + self._noise
+        t = self.world.time
+        x_d, dx_d, ddx_d, f_d, constrained = self.schedule(t)
+        q_obs = q
+        if self.encoder_resolution > 0:
+            q_obs = np.round(q / self.encoder_resolution) * self.encoder_resolution
+        obs = {
+            "q": q_obs.astype(np.float64),
+            "force": np.array([-f_noisy[0], f_noisy[3]]),
+            "force_xyz": f_noisy,
+            "x_ref": x_d,
+            "dx_ref": dx_d,
+            "ddx_ref": ddx_d,
+            "force_ref": f_d,
+            "constrained": np.array([1.0 if constrained else 0.0]),
+            "time": np.array([t]),
+        }
+        if self.velocity_observed:
+            obs["dq"] = dq.copy()
+        return obs
+
+    def _check_drop(self, x, constrained):
+        box = np.asarray(self.world.client.getBasePositionAndOrientation(self.box)[0])
+        self._box = box
+        if constrained and self.fixture is None:
+            mid = 0.5 * (x[:3] + x[3:])
+            if np.linalg.norm(box[1:] - mid[1:]) > DROP_DISTANCE:
+                return True
+        floor = self.table_top if self.table_top is not None else Z_TOP - 0.2
+        return box[2] - BOX_SIZE[2] / 2 < floor - 0.02
+
+    def _after_step(self, obs):
+        q = self._q_true
+        x = self._pads(q)
+        constrained = bool(obs["constrained"][0] > 0.5)
+        self._dropped = self._dropped or self._check_drop(x, constrained)
+        q_ref = np.concatenate(
+            [self.models[i].ik(obs["x_ref"][3 * i : 3 * i + 3] - self.offsets[i]) for i in range(2)]
+        )
+        L = self._log
+        L["t"].append(self.world.time)
+        L["q"].append(q)
+        L["dq"].append(self._dq_true)
+        L["q_ref"].append(q_ref)
+        L["x"].append(x)
+        L["x_ref"].append(obs["x_ref"])
+        L["force"].append(obs["force"])
+        L["force_true"].append(self._lam_true)
+        L["force_xyz"].append(obs["force_xyz"])
+        L["force_ref"].append(obs["force_ref"])
+        L["tau"].append(self._tau)
+        L["box"].append(self._box)
+        L["constrained"].append(constrained)
+        self._x = x
+
+    def _record_diagnostics(self, z, dq_o):
+        """Write-only channel for a controller's internal signals (observer error z, velocity
+        estimate) so the env can log them for Fig. 5; never read by the controller."""
+        if self.world is None:
+            return
+        D = self._diag_log
+        D["t"].append(self.world.time)
+        D["z"].append(np.asarray(z, float).copy())
+        D["dq_o"].append(np.asarray(dq_o, float).copy())
+        D["dq"].append(self._state()[1])
+
+    def _reward(self, obs):
+        if self._dropped:
+            return -100.0
+        e = self._x - obs["x_ref"]
+        r = -(np.linalg.norm(e[:3]) + np.linalg.norm(e[3:])) / 0.01
+        if obs["constrained"][0] > 0.5:
+            r -= np.sum(np.abs(self._lam_true - obs["force_ref"])) / 5.0
+        return float(r)
+
+    def _task_done(self):
+        done = self._dropped or self.world.time >= self.schedule.duration - 1e-9
+        return bool(done), False
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = super().step(action)
+        info["dropped"] = bool(self._dropped)
+        return obs, reward, terminated, truncated, info
+
+    def _contact_info(self):
+        lam = [max(0.0, r.normal_force) for r in self._readings]
+        return any(r.in_contact for r in self._readings), float(lam[0])
+
+    def _penetration(self):
+        return self._depth
+
+    def _is_success(self):
+        return (not self._dropped) and self.world.time >= self.schedule.duration - 1e-9
+
+    def controller_context(self):
+        arms = [
+            {
+                "model": self.models[i],
+                "sign": self.signs[i],
+                "plane": self.planes[i],
+                "pad_offset": self.offsets[i].copy(),
+                "q0": self.q0[3 * i : 3 * i + 3].copy(),
+            }
+            for i in range(2)
+        ]
+        return {
+            "arms": arms,
+            "dt": self.settings.control_dt,
+            "shared_sensor": self.shared_sensor,
+            "torque_limit": self.limits.copy(),
+            "diagnostics": self._record_diagnostics,
+        }
+
+    # --------------------------------------------------------------- metrics
+    def _finish_log(self):
+        log = {k: np.asarray(v, float) for k, v in self._log.items()}
+        log["constrained"] = log["constrained"].astype(bool)
+        for k, v in self._diag_log.items():
+            log["diag_" + k if k != "t" else "t_diag"] = np.asarray(v, float)
+        self.episode_log = log
+        return log
+
+    def _episode_metrics(self, unstable):
+        log = self._finish_log()
+        t = log["t"]
+        nan = float("nan")
+        m = {"unstable": bool(unstable), "dropped": bool(self._dropped)}
+        m["completed"] = bool(len(t) and t[-1] >= self.schedule.duration - 1e-9)
+        m["success"] = bool(m["completed"] and not self._dropped and not unstable)
+        if len(t) == 0:
+            return m
+        e = log["x"] - log["x_ref"]
+        err = np.stack([np.linalg.norm(e[:, :3], axis=1), np.linalg.norm(e[:, 3:], axis=1)], 1)
+        err_mm = 1000.0 * err
+        con = log["constrained"]
+        c0, c1 = self.schedule.circle
+        circ = (t > c0 + 1e-9) & (t <= c1 + 1e-9)
+
+        def rms(x):
+            return float(np.sqrt(np.mean(x**2))) if x.size else nan
+
+        def mx(x):
+            return float(np.max(np.abs(x))) if x.size else nan
+
+        m["cart_err_rms_mm"] = rms(err_mm[con])
+        m["cart_err_max_mm"] = mx(err_mm[con])
+        m["cart_err_rms_circle_mm"] = rms(err_mm[circ])
+        m["cart_err_max_circle_mm"] = mx(err_mm[circ])
+        df = log["force_true"] - log["force_ref"]
+        for i in range(2):
+            m[f"force_err_rms_N_{i + 1}"] = rms(df[circ, i])
+            m[f"force_err_max_N_{i + 1}"] = mx(df[circ, i])
+        m["force_err_rms_N"] = max(m["force_err_rms_N_1"], m["force_err_rms_N_2"])
+        m["force_err_max_N"] = max(m["force_err_max_N_1"], m["force_err_max_N_2"])
+        m["joint_err_max_deg"] = float(np.degrees(mx(log["q"][circ] - log["q_ref"][circ])))
+        td = log["t_diag"]
+        if td.size:
+            dcirc = (td > c0 + 1e-9) & (td <= c1 + 1e-9)
+            z = np.degrees(log["diag_z"][dcirc])
+            m["observer_err_max_deg"] = mx(z)
+            m["observer_err_rms_deg"] = rms(z)
+            m["velocity_err_rms"] = rms(log["diag_dq_o"][dcirc] - log["diag_dq"][dcirc])
+        else:
+            m["observer_err_max_deg"] = m["observer_err_rms_deg"] = m["velocity_err_rms"] = nan
+        return m
+
+
+def evaluation_cases(quick: bool = False) -> list[dict]:
+    """Paper 000's experiment (full 80 s schedule, 5 seeds) for both baselines; quick: a short
+    time-scaled circle. The paper reports no numbers (spec 000.4): its qualitative claims are
+    given as strings."""
+    paper = {
+        "cart_err_rms_mm": "small; larger in constrained motion (Fig. 3)",
+        "force_err_rms_N": "F_x tracks f_d with some noise, also on the A255 (Fig. 4)",
+        "observer_err_max_deg": "very good (Fig. 5)",
+        "dropped": "no",
+    }
+    if quick:
+        kw = {"schedule": "circle", "time_scale": 0.1}
+        return [
+            {
+                "scenario": f"circle_x0.1_{b}",
+                "baseline": b,
+                "env_kwargs": kw,
+                "reset_options": {},
+                "seeds": [0],
+                "paper": paper,
+            }
+            for b in ("observer", "numdiff")
+        ]
+    cases = []
+    for shared in (False, True):
+        for b in ("observer", "numdiff"):
+            cases.append(
+                {
+                    "scenario": f"full_80s_{'shared' if shared else 'own'}_sensor_{b}",
+                    "baseline": b,
+                    "env_kwargs": {"schedule": "full", "shared_sensor": shared},
+                    "reset_options": {},
+                    "seeds": [0, 1, 2, 3, 4],
+                    "paper": paper,
+                }
+            )
+    return cases
