@@ -29,11 +29,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..models.chain import _rot_axis, _rot_rpy
+from ..models.chain import _rot_rpy
 from ..models.projections import projections, projections_dot
 from .base import Policy, torque_to_action
 
 _CS = 1e-30  # complex-step size
+_EYE = np.eye(3)
 
 
 def _cross(a, b):
@@ -64,15 +65,18 @@ class FastArm:
                 raise ValueError("FastArm handles revolute chains only")
             if link.mass <= 0.0 and link.joint == "fixed":
                 continue
+            k = np.asarray(link.axis, float)
+            kx = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
             self._links.append(
                 (
                     link.joint == "revolute",
                     np.asarray(link.origin_xyz, float),
                     _rot_rpy(link.origin_rpy),
-                    np.asarray(link.axis, float),
+                    k,
+                    (kx, kx @ kx),  # Rodrigues terms of the joint rotation
                     link.mass,
                     np.asarray(link.com, float),
-                    np.asarray(link.inertia, float),
+                    np.diag(link.inertia),
                 )
             )
         self.g0 = np.asarray(spec.gravity, float)
@@ -123,13 +127,13 @@ class FastArm:
         a = -self.g0  # base accelerating upwards = gravity
         frames = []
         k = 0
-        for revolute, origin, R_o, axis, mass, com, inertia in self._links:
+        for revolute, origin, R_o, axis, (kx, kx2), mass, com, inertia in self._links:
             p_new = p + R @ origin
             d = p_new - p
             a = a + _cross(dw, d) + _cross(w, _cross(w, d))
             R = R @ R_o
             if revolute:
-                R = R @ _rot_axis(axis, q[k])
+                R = R @ (_EYE + np.sin(q[k]) * kx + (1.0 - np.cos(q[k])) * kx2)
                 z = R @ axis
                 dw = dw + z * ddq[k] + _cross(w, z * dq[k])
                 w = w + z * dq[k]
@@ -139,7 +143,7 @@ class FastArm:
             p = p_new
             c = R @ com
             ac = a + _cross(dw, c) + _cross(w, _cross(w, c))
-            Iw = R @ np.diag(inertia) @ R.T
+            Iw = R @ inertia @ R.T
             F = mass * ac
             N = Iw @ dw + _cross(w, Iw @ w)
             frames.append((p, z, c, F, N))

@@ -355,12 +355,22 @@ class CooperativeGraspEnv(ContactEnv):
     def _accumulate(self, final: bool = False):
         """Add the contact force of the substep just simulated (the sensor averages over T_s,
         an ideal anti-aliasing filter; the first pre-step of a period has nothing new)."""
-        if self._substep > 0 or final:
+        if final:
             readings = [s.read() for s in self.sensors]
             self._acc += np.concatenate([r.force for r in readings])
             self._acc_n += 1
             self._acc_depth = max(self._acc_depth, *(r.penetration for r in readings))
             self._readings = readings
+        elif self._substep > 0:  # the same sum as ContactSensor.read, without its bookkeeping
+            get = self.world.client.getContactPoints
+            for i, r in enumerate(self.robots):
+                for c in get(bodyA=r.body, linkIndexA=r.tip_link, bodyB=self.box):
+                    n, t1, t2 = c[7], c[11], c[13]
+                    fn, f1, f2 = c[9], c[10], c[12]
+                    for a in range(3):
+                        self._acc[3 * i + a] += fn * n[a] + f1 * t1[a] + f2 * t2[a]
+                    self._acc_depth = max(self._acc_depth, -c[8])
+            self._acc_n += 1
         self._substep += 1
 
     def _noise_draws(self):
