@@ -10,7 +10,8 @@ of (18) along q^' [A3]):
     (21)  tau   = H q''_r + C(q, q'_r) q'_r + D q'_r + g - K_R (q'_o - q'_r)
                   - J_phi^T (lam_d + zeta / B - K_F dF)
     (23)  q^'   = v + Lambda z + k_d z,        (24)  v' = q''_r + k_d Lambda z,      z = q - q^
-    (11)  dF = int (lam - lam_d),  (12)-(14)  w' = -A w + dlam, phi_f = B w, zeta = -A phi_f + B dlam
+    (11)  dF = int (lam - lam_d)
+    (12)-(14)  w' = -A w + dlam,  phi_f = B w,  zeta = -A phi_f + B dlam
 
 Q' and J^+' along the observer velocity q'_o are computed analytically from J_phi' (spec 000.2,
 :func:`contactgym.models.projections.projections_dot`); no signal is differentiated numerically.
@@ -181,7 +182,9 @@ class CooperativeArmLaw:
         velocity: "observer" or "numdiff"; filter_tc: low-pass time constant of "numdiff" (s).
     """
 
-    def __init__(self, arm, sign, plane, pad_offset, dt, gains, velocity="observer", filter_tc=0.02):
+    def __init__(
+        self, arm, sign, plane, pad_offset, dt, gains, velocity="observer", filter_tc=0.02
+    ):
         if velocity not in ("observer", "numdiff"):
             raise ValueError(f"velocity must be 'observer' or 'numdiff', got {velocity!r}")
         self.arm = arm
@@ -371,8 +374,9 @@ class CooperativeObserverPolicy(Policy):
             )
             actions.append(torque_to_action(tau, self.limits[i]))
         if self._diag is not None:  # write-only diagnostics for the env's log (Fig. 5)
+            no_observer = self.velocity != "observer"
             self._diag(
-                z=np.concatenate([law.z for law in self.laws]),
+                z=None if no_observer else np.concatenate([law.z for law in self.laws]),
                 dq_o=np.concatenate([law.dq_o for law in self.laws]),
             )
         return np.concatenate(actions)

@@ -16,14 +16,17 @@ Schedule (spec 000.3 with the reconstructions A8-A10; ``schedule="full"``, times
 | 0-8, 8-10 | quintic from 4 cm off the faces to the grasp pose (b_i, 0, z_g), hold | free |
 | 10-15 | press, stationary; f_d = 1.5 (t - 10) | constrained |
 | 15-20 | carry up to the circle start (b_i, 0, 0.585) (quintic) | constrained |
-| 20-60 | circle in y-z, radius 0.05, centre (0, 0.535), theta = 2 pi quintic((t-20)/40); f_d = 15 + 5 sin(6 pi (t - 20)/80) | constrained |
-| 60-65 | put the box back on the table (quintic) ; f_d = 15 - 1.5 (t - 60) | constrained |
+| 20-60 | circle in y-z (r 0.05, centre (0, 0.535)), theta = 2 pi quintic((t-20)/40) | constrained |
+| 60-65 | put the box back on the table (quintic); f_d = 15 - 1.5 (t - 60) | constrained |
 | 65-70 | stationary, force to zero | constrained |
 | 70-78, 78-80 | release and return to the start pose, hold | free |
 
+During the circle f_d = 15 + 5 sin(6 pi (t - 20)/80) N.
+
 ``schedule="circle"`` (for RL, shorter): the box starts held in a fixture at the circle start,
 between pads already touching it; f_d ramps 0 -> 15 N over 0-2 s while the fixture holds it, the
-fixture is removed at 2 s and the 40 s circle runs (2-42 s), with f_d as above shifted by 18 s.
+fixture is removed at 2 s and the circle runs (40 s x ``time_scale``), with f_d as in 20-60 s of
+the full schedule; the 2 s pre-roll is not scaled.
 
 ## Action Space
 ``Box(-1, 1, (6,), float32)``: joint torques of the A465 (joints 1-3) then the A255, normalised
@@ -37,7 +40,7 @@ by the torque limits (150, 200, 100) and (60, 80, 40) N m. Out-of-range actions 
 | q | (6,) | joint positions (rad), A465 then A255 (optionally quantised, ``encoder_resolution``) |
 | force | (2,) | normal (x) component of each pad's contact force (N, compression positive), noisy |
 | force_xyz | (6,) | full contact force on each pad, world frame (N), noisy |
-| x_ref, dx_ref, ddx_ref | (6,) each | desired pad contact points and their derivatives (m, m/s, m/s^2) |
+| x_ref, dx_ref, ddx_ref | (6,) each | desired pad contact points and derivatives (m, m/s, m/s^2) |
 | force_ref | (2,) | desired normal force of each arm (N) |
 | constrained | (1,) | 1 between grasp and release (the constraint holds), else 0 |
 | time | (1,) | s |
@@ -51,7 +54,8 @@ in free motion; -100 when the object is dropped or the simulation is unstable.
 ## Starting State
 Both arms at rest at the start pose (full: pads 4 cm off the faces at z_g; circle: pads on the
 faces at the circle start, touching them) plus a seeded uniform offset of the start point of
-+-``start_noise`` m per axis (default 0.001; along the faces only in the circle schedule). The box rests on a table (full) or in the fixture (circle).
++-``start_noise`` m per axis (default 0.001; along the faces only in the circle schedule).
+The box rests on a table (full) or in the fixture (circle).
 
 ## Episode End
 Terminated when the schedule ends (success if the box was never dropped), when the box is
@@ -105,6 +109,7 @@ BOX_SIZE = (0.31, 0.08, 0.08)
 Z_TOP, RADIUS = 0.585, 0.05  # circle start (top) and radius [38]-[39]
 START_OFFSET = 0.04  # initial pads 4 cm off the faces (spec A10)
 DROP_DISTANCE = 0.03
+PREROLL = 2.0  # circle schedule: the fixture holds the box while f_d ramps to 15 N (s)
 # Compliant rubber pads: the stiffness of spec 000.1 Model B (5e4 N/m), damping raised from its
 # 50 to 1000 N s/m (damping ratio ~0.6 against the arms' effective mass): with 50 the pad-object
 # contact mode (~55 rad/s) is far above what the velocity observer sees at T_s = 9 ms and the
@@ -124,27 +129,26 @@ class GraspSchedule:
         self.top = [np.array([B1, 0.0, Z_TOP]), np.array([B2, 0.0, Z_TOP])]
         self.start = [self.grasp[0] - [START_OFFSET, 0, 0], self.grasp[1] + [START_OFFSET, 0, 0]]
         if kind == "full":
-            self.duration, self.circle = 80.0, (20.0, 60.0)
-            self.constrained_span, self.lift_time = (10.0, 70.0), 15.0
-        else:
-            self.duration, self.circle = 42.0, (2.0, 42.0)
-            self.constrained_span, self.lift_time = (0.0, 42.0 + 1.0), 2.0
-        self.duration *= self.scale
-        self.circle = tuple(c * self.scale for c in self.circle)
-        self.lift_time *= self.scale
+            self.duration, self.circle = 80.0 * self.scale, (20.0 * self.scale, 60.0 * self.scale)
+            self.lift_time = 15.0 * self.scale
+        else:  # the fixture pre-roll is not scaled (the force loop needs ~2 s to settle)
+            self.duration = PREROLL + 40.0 * self.scale
+            self.circle = (PREROLL, self.duration)
+            self.lift_time = PREROLL
+
+    def _u(self, t):
+        """Paper time (s) of env time t: the 80 s schedule, or the circle's 20-60 s."""
+        if self.kind == "full":
+            return t / self.scale
+        return 20.0 + max(0.0, t - PREROLL) / self.scale
 
     def is_constrained(self, t) -> bool:
-        u = t / self.scale
-        lo, hi = self.constrained_span
-        return lo <= u < hi
+        return self.kind == "circle" or 10.0 <= self._u(t) < 70.0
 
     def force(self, t) -> float:
-        u = t / self.scale
-        if self.kind == "full":
-            return cooperative_force(u)[0]
-        if u < 2.0:
-            return 7.5 * u
-        return cooperative_force(u + 18.0)[0]
+        if self.kind == "circle" and t < PREROLL:
+            return 15.0 * t / PREROLL
+        return cooperative_force(self._u(t))[0]
 
     def _circle(self, u, t0):
         s, ds, dds = quintic(u, t0, t0 + 40.0)
@@ -158,11 +162,6 @@ class GraspSchedule:
     def _arm(self, i, u):
         g, top, st = self.grasp[i], self.top[i], self.start[i]
         zero = np.zeros(3)
-        if self.kind == "circle":
-            if u < 2.0:
-                return top.copy(), zero, zero.copy()
-            p, dp, ddp = self._circle(u, 2.0)
-            return np.r_[top[0], p], np.r_[0.0, dp], np.r_[0.0, ddp]
         if u < 10.0:
             return quintic_segment(u, 0.0, 8.0, st, g)
         if u < 15.0:
@@ -177,7 +176,7 @@ class GraspSchedule:
         return quintic_segment(u, 70.0, 78.0, g, st)
 
     def __call__(self, t):
-        u = t / self.scale
+        u = self._u(t)
         parts = [self._arm(i, u) for i in range(2)]
         x = np.concatenate([p[0] for p in parts])
         dx = np.concatenate([p[1] for p in parts]) / self.scale
@@ -470,13 +469,14 @@ class CooperativeGraspEnv(ContactEnv):
         self._x = x
 
     def _record_diagnostics(self, z, dq_o):
-        """Write-only channel for a controller's internal signals (observer error z, velocity
-        estimate) so the env can log them for Fig. 5; never read by the controller."""
+        """Write-only channel for a controller's internal signals (observer error z, or None
+        without an observer; velocity estimate) so the env can log them for Fig. 5; it returns
+        nothing to the controller."""
         if self.world is None:
             return
         D = self._diag_log
         D["t"].append(self.world.time)
-        D["z"].append(np.asarray(z, float).copy())
+        D["z"].append(np.full(6, np.nan) if z is None else np.asarray(z, float).copy())
         D["dq_o"].append(np.asarray(dq_o, float).copy())
         D["dq"].append(self._state()[1])
 
@@ -573,8 +573,9 @@ class CooperativeGraspEnv(ContactEnv):
         if td.size:
             dcirc = (td > c0 + 1e-9) & (td <= c1 + 1e-9)
             z = np.degrees(log["diag_z"][dcirc])
-            m["observer_err_max_deg"] = mx(z)
-            m["observer_err_rms_deg"] = rms(z)
+            has_z = z.size and np.all(np.isfinite(z))
+            m["observer_err_max_deg"] = mx(z) if has_z else nan
+            m["observer_err_rms_deg"] = rms(z) if has_z else nan
             m["velocity_err_rms"] = rms(log["diag_dq_o"][dcirc] - log["diag_dq"][dcirc])
         else:
             m["observer_err_max_deg"] = m["observer_err_rms_deg"] = m["velocity_err_rms"] = nan

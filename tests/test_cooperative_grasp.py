@@ -1,0 +1,250 @@
+"""CooperativeGrasp-v0 (paper 000): env contract, physics oracles, the controller identities of
+spec 000.2 and short closed-loop runs of the controller-observer."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import contactgym
+from contactgym.controllers.cooperative_observer import FastArm
+from contactgym.envs.cooperative_grasp import (
+    B1,
+    B2,
+    CooperativeGraspEnv,
+    GraspSchedule,
+    evaluation_cases,
+)
+from contactgym.models.arms import AnthropomorphicModel, spatial_a255_spec, spatial_a465_spec
+from contactgym.models.projections import projections, projections_dot
+
+ENV_ID = "contactgym/CooperativeGrasp-v0"
+
+
+def _models():
+    return [
+        AnthropomorphicModel(spatial_a465_spec("pad")),
+        AnthropomorphicModel(spatial_a255_spec("pad"), base_xyz=(1.25, 0, 0), base_yaw=np.pi),
+    ]
+
+
+def _run(env, baseline, seed, steps=None):
+    obs, _ = env.reset(seed=seed)
+    policy = contactgym.make_baseline(env, baseline)
+    policy.reset(seed=seed)
+    k, info = 0, {}
+    while steps is None or k < steps:
+        obs, _, term, trunc, info = env.step(policy(obs))
+        k += 1
+        if term or trunc:
+            break
+    return obs, info
+
+
+# ----------------------------------------------------------------------------- env contract
+def test_check_env_and_make():
+    env = CooperativeGraspEnv(schedule="circle", time_scale=0.1)
+    check_env(env, skip_render_check=True)
+    env.close()
+    made = gym.make(ENV_ID, schedule="circle", time_scale=0.1)
+    check_env(made.unwrapped, skip_render_check=True)
+    assert set(contactgym.list_baselines(ENV_ID)) == {"observer", "numdiff"}
+    made.close()
+
+
+def test_velocities_absent_by_default():
+    env = gym.make(ENV_ID, schedule="circle")
+    obs, _ = env.reset(seed=0)
+    assert "dq" not in obs and "dq" not in env.observation_space.spaces
+    env.close()
+    env = gym.make(ENV_ID, schedule="circle", velocity_observed=True)
+    obs, _ = env.reset(seed=0)
+    assert obs["dq"].shape == (6,)
+    env.close()
+
+
+def test_bad_arguments_and_options_raise():
+    with pytest.raises(ValueError, match="schedule"):
+        CooperativeGraspEnv(schedule="square")
+    with pytest.raises(ValueError, match="time_scale"):
+        CooperativeGraspEnv(time_scale=0.0)
+    with pytest.raises(ValueError, match="force_noise"):
+        CooperativeGraspEnv(force_noise=-1.0)
+    env = CooperativeGraspEnv(schedule="circle")
+    with pytest.raises(ValueError, match="unknown reset options"):
+        env.reset(seed=0, options={"mass": 1.0})
+    with pytest.raises(ValueError, match="box_mass"):
+        env.reset(seed=0, options={"box_mass": -0.1})
+    with pytest.raises(ValueError, match="friction"):
+        env.reset(seed=0, options={"friction": "high"})
+    env.reset(seed=0)
+    with pytest.raises(ValueError):
+        env.step(np.full(6, np.nan))
+    with pytest.raises(ValueError):
+        contactgym.make_baseline(env, "observer", k_d=-1.0)
+    env.close()
+
+
+def test_schedule_matches_the_paper():
+    sch = GraspSchedule("full")
+    x, dx, _, f, con = sch(40.0)  # half-way round the circle: the bottom, theta = pi
+    np.testing.assert_allclose(x[1:3], [0.0, 0.485], atol=1e-12)
+    np.testing.assert_allclose([x[0], x[3]], [B1, B2])
+    assert con and f[0] == pytest.approx(15 + 5 * np.sin(6 * np.pi * 20 / 80))
+    assert np.max(np.abs(dx)) == pytest.approx(0.05 * 2 * np.pi * 1.875 / 40, rel=1e-9)
+    for t, fd in ((5.0, 0.0), (12.0, 3.0), (65.0, 7.5), (75.0, 0.0)):
+        assert sch(t)[3][0] == pytest.approx(fd)
+    assert not sch(9.99)[4] and sch(10.0)[4] and not sch(70.0)[4]
+    fast = GraspSchedule("full", scale=0.5)
+    np.testing.assert_allclose(fast(20.0)[0], sch(40.0)[0])
+    np.testing.assert_allclose(fast(20.0)[1], 2 * sch(40.0)[1])
+
+
+# ----------------------------------------------------------------------------- model oracles
+@pytest.mark.parametrize("i", [0, 1])
+def test_fast_arm_matches_the_table_model_and_pybullet(i):
+    model = _models()[i]
+    arm = FastArm(model)
+    env = CooperativeGraspEnv(schedule="circle")
+    env.reset(seed=0)
+    robot = env.unwrapped.robots[i]
+    rng = np.random.default_rng(i)
+    for _ in range(3):
+        q, dq, ddq = rng.normal(size=(3, 3))
+        np.testing.assert_allclose(arm.fk(q), model.tip_position(q), atol=1e-12)
+        np.testing.assert_allclose(arm.jacobian(q), model.jacobian(q), atol=1e-12)
+        np.testing.assert_allclose(arm.jacobian_dot(q, dq), model.jacobian_dot(q, dq), atol=1e-12)
+        tau = arm.rnea(q, dq, ddq) + model.D @ dq
+        np.testing.assert_allclose(tau, model.inverse_dynamics(q, dq, ddq), atol=1e-9)
+        np.testing.assert_allclose(tau, robot.inverse_dynamics(q, dq, ddq), atol=1e-6)
+        np.testing.assert_allclose(robot.mass_matrix(q), model.mass_matrix(q), atol=1e-6)
+    env.close()
+
+
+def test_sampled_data_conditions_hold_for_the_placeholder_arms():
+    """spec 000.5: 0 < m_eff (xi_bar B + xi) < 2 and K_R T_s / lambda_min(H) <~ 1 on the path."""
+    env = CooperativeGraspEnv()
+    env.reset(seed=0)
+    sch = env.schedule
+    for i, (model, K_R) in enumerate(zip(_models(), (60.0, 15.0), strict=True)):
+        for t in np.linspace(10.0, 70.0, 13):
+            x = sch(t)[0][3 * i : 3 * i + 3] - env.offsets[i]
+            q = model.ik(x)
+            H = model.mass_matrix(q)
+            Jx = model.jacobian(q)[0]
+            m_eff = 1.0 / (Jx @ np.linalg.solve(H, Jx))
+            assert 0 < m_eff * (1e-4 * 100 + 1e-3) < 2
+            assert K_R * 0.009 / np.linalg.eigvalsh(H)[0] < 1.0
+    env.close()
+
+
+# ------------------------------------------------------------------- spec 000.2 identities
+@pytest.mark.parametrize("i", [0, 1])
+def test_projection_identities_and_analytic_derivatives(i):
+    model = _models()[i]
+    arm = FastArm(model)
+    sign = (-1.0, 1.0)[i]
+    q = model.ik(np.array([(B1 - 0.02, B2 + 0.02)[i], 0.03, 0.55]))
+    u = np.array([0.3, -0.7, 0.45])
+
+    def parts(qq):
+        J_phi = (sign * arm.jacobian(qq)[0])[None, :]
+        return J_phi, *projections(J_phi)
+
+    J_phi, J_plus, P, Q = parts(q)
+    np.testing.assert_allclose(Q @ J_plus, 0.0, atol=1e-12)  # Q J^+ = 0
+    np.testing.assert_allclose(J_phi @ Q, 0.0, atol=1e-12)
+    np.testing.assert_allclose(Q @ Q, Q, atol=1e-12)
+    assert np.linalg.matrix_rank(Q) == 2  # n - m
+    dJ_phi = (sign * arm.jacobian_dot(q, u)[0])[None, :]
+    dJ_plus, dQ = projections_dot(J_phi, dJ_phi)
+    h = 1e-6
+    un = np.linalg.norm(u)
+    plus, minus = parts(q + h * u / un), parts(q - h * u / un)
+    np.testing.assert_allclose(dQ, un * (plus[3] - minus[3]) / (2 * h), atol=1e-8)
+    np.testing.assert_allclose(dJ_plus, un * (plus[1] - minus[1]) / (2 * h), atol=1e-8)
+    # d/dt (Q J^+) = 0 along any motion
+    np.testing.assert_allclose(dQ @ J_plus + Q @ dJ_plus, 0.0, atol=1e-10)
+
+
+# ---------------------------------------------------------------------- force readout oracle
+def test_reported_force_is_the_force_the_pads_feel():
+    """Static squeeze of the fixed box with tau = g(q) - J_phi^T f: at rest J^T F = g - tau, so
+    the normal force each pad feels is f and its tangential force is zero."""
+    env = CooperativeGraspEnv(schedule="circle", force_noise=0.0)
+    env.reset(seed=0, options={"start_noise": 0.0})
+    u = env.unwrapped
+    arms = u.fast
+    f_cmd = 12.0
+    for _ in range(150):
+        q = u._q_true
+        tau = []
+        for i in range(2):
+            qi = q[3 * i : 3 * i + 3]
+            J_phi = u.signs[i] * arms[i].jacobian(qi)[0]
+            tau.append(arms[i].gravity(qi) - J_phi * f_cmd)
+        obs, *_ = env.step(np.concatenate(tau) / u.limits)
+    np.testing.assert_allclose(obs["force"], [f_cmd, f_cmd], rtol=2e-3)
+    assert np.max(np.abs(obs["force_xyz"][[1, 2, 4, 5]])) < 0.05
+    np.testing.assert_allclose(obs["force_xyz"][[0, 3]], [-f_cmd, f_cmd], rtol=2e-3)
+    env.close()
+
+
+# ------------------------------------------------------------------------- closed loop
+def test_seeded_runs_repeat_bitwise():
+    logs = []
+    for _ in range(2):
+        env = gym.make(ENV_ID, schedule="circle", time_scale=0.2)
+        _run(env, "observer", seed=3, steps=120)
+        logs.append({k: v.copy() for k, v in env.unwrapped._log.items()})
+        env.close()
+    for k in ("q", "force", "tau", "box"):
+        assert np.array_equal(np.asarray(logs[0][k]), np.asarray(logs[1][k])), k
+
+
+@pytest.mark.parametrize("shared", [False, True])
+def test_observer_carries_the_object_round_the_circle(shared):
+    env = gym.make(ENV_ID, schedule="circle", time_scale=0.2, shared_sensor=shared)
+    _, info = _run(env, "observer", seed=0)
+    m = info["episode_metrics"]
+    assert m["success"] and not m["dropped"] and not m["unstable"]
+    assert m["cart_err_rms_circle_mm"] < 5.0
+    assert m["force_err_rms_N_1"] < 1.0 and m["force_err_rms_N_2"] < 1.0
+    assert m["observer_err_max_deg"] < 1.0
+    log = env.unwrapped.episode_log
+    assert log["t"].shape[0] == log["q"].shape[0] and log["t_diag"].size > 0
+    env.close()
+
+
+def test_dropping_the_object_is_reported():
+    """A slippery box under zero torques (the arms collapse): the box falls and the episode ends
+    with info["dropped"]."""
+    env = gym.make(ENV_ID, schedule="circle", time_scale=0.2)
+    env.reset(seed=0, options={"friction": 0.01})
+    info = {}
+    for _ in range(400):
+        _, reward, term, _, info = env.step(np.zeros(6))
+        if term:
+            break
+    assert term and info["dropped"] and reward == -100.0
+    assert info["episode_metrics"]["dropped"] and not info["episode_metrics"]["success"]
+    env.close()
+
+
+def test_evaluation_cases_contract():
+    full = evaluation_cases()
+    assert {c["baseline"] for c in full} == {"observer", "numdiff"}
+    assert all(c["seeds"] == [0, 1, 2, 3, 4] for c in full)
+    assert all(c["env_kwargs"]["schedule"] == "full" for c in full)
+    for case in evaluation_cases(quick=True):
+        gym.make(ENV_ID, **case["env_kwargs"]).close()
+
+
+def test_rgb_array_render():
+    env = gym.make(ENV_ID, schedule="circle", render_mode="rgb_array")
+    env.reset(seed=0)
+    frame = env.render()
+    assert frame.shape == (240, 320, 3) and frame.dtype == np.uint8
+    env.close()
