@@ -236,7 +236,7 @@ def test_dropping_the_object_is_reported():
 def test_evaluation_cases_contract():
     full = evaluation_cases()
     assert {c["baseline"] for c in full} == {"observer", "numdiff"}
-    assert all(c["seeds"] == [0, 1, 2, 3, 4] for c in full)
+    assert all(c["seeds"] == [0, 1, 2, 3, 4] for c in full if "encoder" not in c["scenario"])
     assert all(c["env_kwargs"]["schedule"] == "full" for c in full)
     for case in evaluation_cases(quick=True):
         gym.make(ENV_ID, **case["env_kwargs"]).close()

@@ -23,7 +23,8 @@ Schedule (spec 000.3 with the reconstructions A8-A10; ``schedule="full"``, times
 
 During the circle f_d = 15 + 5 sin(6 pi (t - 20)/80) N.
 
-``schedule="circle"`` (for RL, shorter): the box starts held in a fixture at the circle start,
+``schedule="circle"`` (for RL, shorter): the box starts held in a fixture at the circle start
+(a rail that leaves it free along x, so the two squeezes balance through it as when it is carried),
 between pads already touching it; f_d ramps 0 -> 15 N over 0-2 s while the fixture holds it, the
 fixture is removed at 2 s and the circle runs (40 s x ``time_scale``), with f_d as in 20-60 s of
 the full schedule; the 2 s pre-roll is not scaled.
@@ -328,7 +329,7 @@ class CooperativeGraspEnv(ContactEnv):
             self.table_top = top
         else:
             self.fixture = c.createConstraint(
-                self.box, -1, -1, -1, c.JOINT_FIXED, [0, 0, 0], [0, 0, 0], centre
+                self.box, -1, -1, -1, c.JOINT_PRISMATIC, [1, 0, 0], [0, 0, 0], centre
             )
             self.table_top = None
         self.sensors = [ContactSensor(w, r.body, r.tip_link, self.box) for r in self.robots]
@@ -593,10 +594,10 @@ def evaluation_cases(quick: bool = False) -> list[dict]:
         "dropped": "no",
     }
     if quick:
-        kw = {"schedule": "circle", "time_scale": 0.1}
+        kw = {"schedule": "circle", "time_scale": 0.2}
         return [
             {
-                "scenario": f"circle_x0.1_{b}",
+                "scenario": f"circle_x0.2_{b}",
                 "baseline": b,
                 "env_kwargs": kw,
                 "reset_options": {},
@@ -618,4 +619,15 @@ def evaluation_cases(quick: bool = False) -> list[dict]:
                     "paper": paper,
                 }
             )
+    for b in ("observer", "numdiff"):  # coarse encoders (2e-4 rad): where numdiff should suffer
+        cases.append(
+            {
+                "scenario": f"full_80s_encoder2e-4_{b}",
+                "baseline": b,
+                "env_kwargs": {"schedule": "full", "encoder_resolution": 2e-4},
+                "reset_options": {},
+                "seeds": [0, 1],
+                "paper": paper,
+            }
+        )
     return cases
