@@ -9,8 +9,8 @@ check against both the table model and PyBullet.
 | robot | source | status |
 |---|---|---|
 | planar A465 (joints 2, 3, 5) | thesis Table B.1-B.3 | paper values (p2, p5, C corrected) |
-| spatial A465 (joints 1-3) | spec 000.5 | placeholder |
-| spatial A255 (joints 1-3) | spec 000.5 | placeholder |
+| spatial A465 (joints 1-3) | spec 000.5 | placeholder, reflected motor inertia lumped in links |
+| spatial A255 (joints 1-3) | spec 000.5 | placeholder, reflected motor inertia lumped in links |
 | haptic master (Phantom-like) | none | placeholder |
 | DRILL-BOT (PPP) | spec 002.1 | placeholder |
 | impact slider (1-DOF) | spec 003 / pybullet notes | placeholder |
