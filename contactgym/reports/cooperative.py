@@ -116,26 +116,38 @@ def _fig_torque(log, title):
     return fig
 
 
+def _moving_rms(x, n):
+    n = max(1, int(n))
+    c = np.cumsum(np.r_[0.0, np.asarray(x, float) ** 2])
+    out = np.sqrt((c[n:] - c[:-n]) / n)
+    return np.r_[np.full(n - 1, np.nan), out]
+
+
 def _fig_compare(selected):
+    """Observer (solid) vs numdiff (dashed): 0.5 s moving RMS of the worst arm's errors."""
     fig, axes = plt.subplots(3, 1, figsize=(9, 8), sharex=True)
+    colors = {}
     for case, seed, _, log in selected:
         t = log["t"]
-        label = f"{case['scenario']} (seed {seed})"
+        n = int(round(0.5 / max(t[1] - t[0], 1e-9))) if len(t) > 1 else 1
+        base = case["scenario"].replace(case["baseline"], "").strip("_")
+        color = colors.setdefault(base, f"C{len(colors)}")
+        style = "-" if case["baseline"] == "observer" else "--"
+        kw = {"lw": 0.9, "ls": style, "color": color, "label": f"{case['scenario']} ({seed})"}
         e = 1000.0 * (log["x"] - log["x_ref"])
         cart = np.maximum(np.linalg.norm(e[:, :3], axis=1), np.linalg.norm(e[:, 3:], axis=1))
-        df = np.max(np.abs(log["force_true"] - log["force_ref"]), axis=1)
-        axes[0].plot(t, cart, lw=0.7, label=label)
-        axes[1].plot(t, df, lw=0.7, label=label)
+        df = np.abs(log["force_true"] - log["force_ref"]).max(axis=1)
+        axes[0].plot(t, _moving_rms(cart, n), **kw)
+        axes[1].plot(t, _moving_rms(df, n), **kw)
         if "diag_dq" in log and log["diag_dq"].size:
             ve = np.linalg.norm(log["diag_dq_o"] - log["diag_dq"], axis=1)
-            axes[2].plot(log["t_diag"], ve, lw=0.7, label=label)
+            axes[2].plot(log["t_diag"], _moving_rms(ve, n), **kw)
     axes[0].set_ylabel("worst pad |x - x_d| (mm)")
     axes[1].set_ylabel("worst |lambda - f_d| (N)")
     axes[2].set_ylabel("|q'_o - q'| (rad/s)")
-    axes[1].set_yscale("log")
     axes[2].set_yscale("log")
     axes[0].legend(fontsize=7)
-    axes[0].set_title("observer vs numerical differentiation")
+    axes[0].set_title("observer (solid) vs numerical differentiation (dashed), 0.5 s moving RMS")
     axes[-1].set_xlabel("t (s)")
     return fig
 
@@ -155,6 +167,9 @@ def plot(runs, out_dir) -> list[str]:
     for case, seed, _, log in selected:
         title = f"{case['scenario']} seed {seed}"
         for name, fn in figs:
+            no_observer = not np.isfinite(log.get("diag_z", np.zeros((0, 6)))).any()
+            if name.startswith("fig5") and no_observer:
+                continue  # numdiff has no observer error to plot
             paths.append(_save(fn(log, title), out_dir, f"{name}_{case['scenario']}.png"))
     if selected:
         paths.append(_save(_fig_compare(selected), out_dir, "observer_vs_numdiff.png"))
