@@ -278,7 +278,11 @@ class CooperativeArmLaw:
         return tau
 
 
-#: The paper's gains (spec 000.3), beta = Lambda (spec A5).
+#: The paper's gains (spec 000.3), beta = Lambda (spec A5), used unchanged: they violate Theorem
+#: 1's sufficient conditions [34]-[35] (spec 000.5) but meet the sampled-data ones on our arms along
+#: the whole grasped path: m_eff (xi_bar B + xi) in [0.33, 0.44] (A465) and [0.17, 0.25] (A255),
+#: K_R T_s / lambda_min(H) <= 0.52 (A465) and 0.39 (A255), with the reflected motor inertia lumped
+#: into the link inertias (contactgym.models.arms). "numdiff" adds a 20 ms low-pass (not tuned).
 PAPER_GAINS = {
     "Lambda_1": 21.0,
     "Lambda_2": 23.0,
