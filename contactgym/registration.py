@@ -8,6 +8,7 @@ _ENVS = "contactgym.envs"
 
 #: env id -> entry point "module:Class"
 ENTRY_POINTS: dict[str, str] = {
+    "contactgym/CooperativeGrasp-v0": f"{_ENVS}.cooperative_grasp:CooperativeGraspEnv",
     "contactgym/SurfaceTracking-v0": f"{_ENVS}.surface_tracking:SurfaceTrackingEnv",
     "contactgym/Teleoperation-v0": f"{_ENVS}.teleoperation:TeleoperationEnv",
     "contactgym/CartesianRegulation-v0": f"{_ENVS}.cartesian_regulation:CartesianRegulationEnv",
