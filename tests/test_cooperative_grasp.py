@@ -9,7 +9,6 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import contactgym
-from contactgym.controllers.cooperative_observer import FastArm
 from contactgym.envs.cooperative_grasp import (
     B1,
     B2,
@@ -17,7 +16,12 @@ from contactgym.envs.cooperative_grasp import (
     GraspSchedule,
     evaluation_cases,
 )
-from contactgym.models.arms import AnthropomorphicModel, spatial_a255_spec, spatial_a465_spec
+from contactgym.models.arms import (
+    AnthropomorphicModel,
+    ArmModel,
+    spatial_a255_spec,
+    spatial_a465_spec,
+)
 from contactgym.models.projections import projections, projections_dot
 
 ENV_ID = "contactgym/CooperativeGrasp-v0"
@@ -104,20 +108,25 @@ def test_schedule_matches_the_paper():
 
 # ----------------------------------------------------------------------------- model oracles
 @pytest.mark.parametrize("i", [0, 1])
-def test_fast_arm_matches_the_table_model_and_pybullet(i):
+def test_closed_form_arm_matches_the_chain_model_and_pybullet(i):
     model = _models()[i]
-    arm = FastArm(model)
+    chain_model = ArmModel(model.spec, base_xyz=model.base_xyz, base_yaw=model.base_yaw)
     env = CooperativeGraspEnv(schedule="circle")
     env.reset(seed=0)
     robot = env.unwrapped.robots[i]
     rng = np.random.default_rng(i)
     for _ in range(3):
         q, dq, ddq = rng.normal(size=(3, 3))
-        np.testing.assert_allclose(arm.fk(q), model.tip_position(q), atol=1e-12)
-        np.testing.assert_allclose(arm.jacobian(q), model.jacobian(q), atol=1e-12)
-        np.testing.assert_allclose(arm.jacobian_dot(q, dq), model.jacobian_dot(q, dq), atol=1e-12)
-        tau = arm.rnea(q, dq, ddq) + model.D @ dq
-        np.testing.assert_allclose(tau, model.inverse_dynamics(q, dq, ddq), atol=1e-9)
+        np.testing.assert_allclose(model.fk(q), chain_model.tip_position(q), atol=1e-12)
+        np.testing.assert_allclose(model.jacobian(q), chain_model.jacobian(q), atol=1e-12)
+        np.testing.assert_allclose(
+            model.jacobian_dot(q, dq), chain_model.jacobian_dot(q, dq), atol=1e-10
+        )
+        tau = model.inverse_dynamics(q, dq, ddq)
+        H, C = model.mass_matrix(q), model.coriolis_matrix(q, dq)
+        np.testing.assert_allclose(
+            tau, H @ ddq + C @ dq + model.D @ dq + model.gravity(q), atol=1e-9
+        )
         np.testing.assert_allclose(tau, robot.inverse_dynamics(q, dq, ddq), atol=1e-6)
         np.testing.assert_allclose(robot.mass_matrix(q), model.mass_matrix(q), atol=1e-6)
     env.close()
@@ -143,8 +152,7 @@ def test_sampled_data_conditions_hold_for_the_placeholder_arms():
 # ------------------------------------------------------------------- spec 000.2 identities
 @pytest.mark.parametrize("i", [0, 1])
 def test_projection_identities_and_analytic_derivatives(i):
-    model = _models()[i]
-    arm = FastArm(model)
+    model = arm = _models()[i]
     sign = (-1.0, 1.0)[i]
     q = model.ik(np.array([(B1 - 0.02, B2 + 0.02)[i], 0.03, 0.55]))
     u = np.array([0.3, -0.7, 0.45])

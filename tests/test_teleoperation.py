@@ -13,7 +13,6 @@ from contactgym.controllers.teleoperation import (
     MASTER_GAINS,
     SLAVE_GAINS,
     MasterSide,
-    RRRKinematics,
 )
 from contactgym.envs.teleoperation import Channel, TeleoperationEnv, evaluation_cases
 
@@ -119,17 +118,6 @@ def test_baselines_refuse_the_other_mode():
 
 
 # ------------------------------------------------------------------------ kinematics
-def test_closed_form_kinematics_match_the_chain_model():
-    env = TeleoperationEnv(duration=0.01)
-    rng = np.random.default_rng(0)
-    for model in (env.slave_model, env.master_model):
-        kin = RRRKinematics(model)
-        for _ in range(5):
-            q = rng.uniform(-1.5, 1.5, 3)
-            np.testing.assert_allclose(kin.fk(q), model.fk(q), atol=1e-12)
-            np.testing.assert_allclose(kin.jacobian(q), model.jacobian(q), atol=1e-12)
-
-
 def test_mapping_round_trip():
     """Slave FK of the mapped IK equals the master's mapped point (thesis 4.5)."""
     env = TeleoperationEnv(duration=0.01)
@@ -206,7 +194,7 @@ def test_channel_delay_shows_in_the_slave_reference():
 
 # ---------------------------------------------------------------------------- master
 def test_virtual_force_is_zero_without_contact():
-    ms = MasterSide(RRRKinematics(TeleoperationEnv(duration=0.01).master_model), 1e-3, MASTER_GAINS)
+    ms = MasterSide(TeleoperationEnv(duration=0.01).master_model, 1e-3, MASTER_GAINS)
     q = np.array([0.0, 0.6, -1.2])
     ms.reset(ms.kin.fk(q), np.array([0.0, 0.0, 1.0]))
     for k in range(50):
@@ -233,7 +221,7 @@ def test_reduced_master_loop_makes_lambda_v_equal_lambda_star():
     """The human-mode master velocity is chosen so that the next virtual force (4.7) equals
     lambda_v* of the reduced closed loop (A.66-A.68); checked by integrating the kinematics."""
     model = TeleoperationEnv(duration=0.01).master_model
-    kin = RRRKinematics(model)
+    kin = model
     T = 1e-3
     ms = MasterSide(kin, T, MASTER_GAINS)
     q = np.array([0.0, 0.6, -1.2])

@@ -21,159 +21,24 @@ In free motion (before the grasp and after the release) Q = I and J_phi = 0 (spe
 filtered backward difference of q instead of the observer (q^ = q, z = 0, q'_o = q^' = the
 filtered difference).
 
-H q''_r + C(q, q'_r) q'_r + g is evaluated in one recursive Newton-Euler pass (:func:`rnea`): the
-product C(q, v) v is the same for every factorisation of the Coriolis terms, so this equals (21)
-with the Christoffel C, at a tenth of the cost of forming H and C from the table model.
+H q''_r + C(q, q'_r) q'_r + D q'_r + g is the model's recursive Newton-Euler inverse dynamics:
+the product C(q, v) v is the same for every factorisation of the Coriolis terms, so this equals
+(21) with the Christoffel C, at a tenth of the cost of forming H and C.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from ..models.chain import _rot_rpy
 from ..models.projections import projections, projections_dot
 from .base import Policy, torque_to_action
-
-_CS = 1e-30  # complex-step size
-_EYE = np.eye(3)
-
-
-def _cross(a, b):
-    """3-vector cross product (np.cross is ~10x slower on tiny arrays)."""
-    return np.array(
-        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-    )
-
-
-class FastArm:
-    """Closed-form kinematics and an RNEA for the RRR arms of :class:`AnthropomorphicModel`.
-
-    Waist about +z, shoulder and elbow about -y (spec table ``_anthropomorphic_spec``). Positions
-    are of the tip-link origin in the world frame; ``jacobian`` is (3, 3); everything is checked
-    against the table model in the tests. Complex-step safe.
-    """
-
-    def __init__(self, model):
-        self.model = model
-        self.d1, self.a2, self.a3 = model.d1, model.a2, model.a3
-        self.base = np.asarray(model.base_xyz, float)
-        self.R = np.asarray(model.base_R, float)
-        self.D = np.asarray(model.D, float)
-        spec = model.spec
-        self._links = []
-        for link in spec.links:
-            if link.joint == "prismatic":
-                raise ValueError("FastArm handles revolute chains only")
-            if link.mass <= 0.0 and link.joint == "fixed":
-                continue
-            k = np.asarray(link.axis, float)
-            kx = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
-            self._links.append(
-                (
-                    link.joint == "revolute",
-                    np.asarray(link.origin_xyz, float),
-                    _rot_rpy(link.origin_rpy),
-                    k,
-                    (kx, kx @ kx),  # Rodrigues terms of the joint rotation
-                    link.mass,
-                    np.asarray(link.com, float),
-                    np.diag(link.inertia),
-                )
-            )
-        self.g0 = np.asarray(spec.gravity, float)
-
-    # ------------------------------------------------------------------ kinematics
-    def _local(self, q):
-        c1, s1 = np.cos(q[0]), np.sin(q[0])
-        s2, c2 = np.sin(q[1]), np.cos(q[1])
-        s23, c23 = np.sin(q[1] + q[2]), np.cos(q[1] + q[2])
-        r = self.a2 * c2 + self.a3 * c23
-        h = self.d1 + self.a2 * s2 + self.a3 * s23
-        return c1, s1, r, h, s2, c2, s23, c23
-
-    def fk(self, q):
-        """Tip-link origin in the world frame, (3,)."""
-        c1, s1, r, h, *_ = self._local(q)
-        return self.base + self.R @ np.array([r * c1, r * s1, h])
-
-    def jacobian(self, q):
-        """d fk / dq in the world frame, (3, 3)."""
-        c1, s1, r, h, s2, c2, s23, c23 = self._local(q)
-        dr2 = -(self.a2 * s2 + self.a3 * s23)
-        dr3 = -self.a3 * s23
-        Jl = np.array(
-            [
-                [-r * s1, dr2 * c1, dr3 * c1],
-                [r * c1, dr2 * s1, dr3 * s1],
-                [0.0 * r, r, self.a3 * c23],
-            ]
-        )
-        return self.R @ Jl
-
-    def jacobian_dot(self, q, u):
-        """Directional derivative sum_k dJ/dq_k u_k (dJ/dt when q' = u), by complex step."""
-        qc = np.asarray(q, float) + 1j * _CS * np.asarray(u, float)
-        return self.jacobian(qc).imag / _CS
-
-    def ik(self, x):
-        return self.model.ik(x)
-
-    # -------------------------------------------------------------------- dynamics
-    def rnea(self, q, dq, ddq):
-        """H(q) ddq + C(q, dq) dq + g(q) (no friction), recursive Newton-Euler, (3,)."""
-        R = np.eye(3)
-        p = np.zeros(3)
-        w = np.zeros(3)
-        dw = np.zeros(3)
-        a = -self.g0  # base accelerating upwards = gravity
-        frames = []
-        k = 0
-        for revolute, origin, R_o, axis, (kx, kx2), mass, com, inertia in self._links:
-            p_new = p + R @ origin
-            d = p_new - p
-            a = a + _cross(dw, d) + _cross(w, _cross(w, d))
-            R = R @ R_o
-            if revolute:
-                R = R @ (_EYE + np.sin(q[k]) * kx + (1.0 - np.cos(q[k])) * kx2)
-                z = R @ axis
-                dw = dw + z * ddq[k] + _cross(w, z * dq[k])
-                w = w + z * dq[k]
-                k += 1
-            else:
-                z = None
-            p = p_new
-            c = R @ com
-            ac = a + _cross(dw, c) + _cross(w, _cross(w, c))
-            Iw = R @ inertia @ R.T
-            F = mass * ac
-            N = Iw @ dw + _cross(w, Iw @ w)
-            frames.append((p, z, c, F, N))
-        tau = np.zeros(k)
-        f_next = np.zeros(3)
-        n_next = np.zeros(3)
-        p_next = None
-        for i in range(len(frames) - 1, -1, -1):
-            p, z, c, F, N = frames[i]
-            n = N + _cross(c, F) + n_next
-            if p_next is not None:
-                n = n + _cross(p_next - p, f_next)
-            f_next = F + f_next
-            n_next = n
-            p_next = p
-            if z is not None:
-                k -= 1
-                tau[k] = z @ n
-        return tau
-
-    def gravity(self, q):
-        return self.rnea(q, np.zeros(3), np.zeros(3))
 
 
 class CooperativeArmLaw:
     """The controller-observer of one arm (index i of paper 000 dropped).
 
     Args:
-        arm: :class:`FastArm` of the robot.
+        arm: :class:`~contactgym.models.arms.AnthropomorphicModel` of the robot.
         sign: +1 for phi = x - b, -1 for phi = b - x (spec A6: compression positive).
         plane: b (m), the constraint plane x = b of the pad point.
         pad_offset: world vector from the tip-link origin to the pad's contact point (3,).
@@ -262,9 +127,7 @@ class CooperativeArmLaw:
             dq_r = a_pos  # free motion: Q = I, J_phi = 0
             ddq_r = ddq_d - k * (dq_hat - dq_d)
             f_term = np.zeros(3)
-        tau = (
-            self.arm.rnea(q, dq_r, ddq_r) + self.arm.D @ dq_r - K_R * (dq_o - dq_r) - f_term
-        )  # (21)
+        tau = self.arm.inverse_dynamics(q, dq_r, ddq_r) - K_R * (dq_o - dq_r) - f_term  # (21)
         # integrate the observer (23)-(24), the filter (12) and the force integral (11)
         if self.velocity == "observer":
             self.q_hat = self.q_hat + T * dq_hat
@@ -344,7 +207,7 @@ class CooperativeObserverPolicy(Policy):
         self.laws = []
         for i, arm in enumerate(context["arms"]):
             law = CooperativeArmLaw(
-                FastArm(arm["model"]),
+                arm["model"],
                 arm["sign"],
                 arm["plane"],
                 arm["pad_offset"],

@@ -27,49 +27,6 @@ from .base import Policy, torque_to_action
 from .free_motion import FreeMotionLaw
 from .local_surface import LocalSurfaceEstimator
 
-
-class RRRKinematics:
-    """Closed-form tip kinematics of an :class:`~contactgym.models.arms.AnthropomorphicModel`.
-
-    The generic chain model is exact but slow in Python (~0.3 ms per Jacobian); at T = 1 ms the
-    controllers need these every sample. Joint 1 about +z, joints 2-3 about -y of the link frames:
-    r = a2 c2 + a3 c23, z = d1 + a2 s2 + a3 s23, p = base + R_base (r c1, r s1, z). Checked
-    against the model's ``fk``/``jacobian`` in the tests. IK is the model's own.
-    """
-
-    def __init__(self, model):
-        self.model = model
-        self.d1, self.a2, self.a3 = float(model.d1), float(model.a2), float(model.a3)
-        self.base_xyz = np.asarray(model.base_xyz, float)
-        self.base_R = np.asarray(model.base_R, float)
-
-    def fk(self, q) -> np.ndarray:
-        c1, s1 = np.cos(q[0]), np.sin(q[0])
-        q23 = q[1] + q[2]
-        r = self.a2 * np.cos(q[1]) + self.a3 * np.cos(q23)
-        z = self.d1 + self.a2 * np.sin(q[1]) + self.a3 * np.sin(q23)
-        return self.base_xyz + self.base_R @ np.array([r * c1, r * s1, z])
-
-    def jacobian(self, q) -> np.ndarray:
-        c1, s1 = np.cos(q[0]), np.sin(q[0])
-        c2, s2 = np.cos(q[1]), np.sin(q[1])
-        c23, s23 = np.cos(q[1] + q[2]), np.sin(q[1] + q[2])
-        r = self.a2 * c2 + self.a3 * c23
-        dr2, dr3 = -self.a2 * s2 - self.a3 * s23, -self.a3 * s23
-        dz2, dz3 = self.a2 * c2 + self.a3 * c23, self.a3 * c23
-        J = np.array(
-            [
-                [-r * s1, dr2 * c1, dr3 * c1],
-                [r * c1, dr2 * s1, dr3 * s1],
-                [0.0, dz2, dz3],
-            ]
-        )
-        return self.base_R @ J
-
-    def ik(self, x) -> np.ndarray:
-        return self.model.ik(x)
-
-
 # ----------------------------------------------------------------------------- slave
 
 
@@ -97,7 +54,7 @@ class SlaveLaw:
 
     def __init__(self, model, dt, gains, start_point, normal0, delay_steps=1, min_force=0.05):
         self.model = model
-        self.kin = RRRKinematics(model)
+        self.kin = model
         self.dt = float(dt)
         self.g = dict(gains)
         self.start_point = np.asarray(start_point, float)
@@ -449,7 +406,7 @@ class HumanOperator(Policy):
         if context.get("operator") != "agent":
             raise ValueError("the 'human_operator' baseline drives the master: operator='agent'")
         self.model = context["master_model"]
-        self.kin = RRRKinematics(self.model)
+        self.kin = self.model
         self.dt = context["dt"]
         self.limit = context["master_torque_limit"]
         self.normal = np.asarray(context["normal0"], float)

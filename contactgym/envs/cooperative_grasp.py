@@ -98,7 +98,6 @@ from __future__ import annotations
 import numpy as np
 from gymnasium import spaces
 
-from ..controllers.cooperative_observer import FastArm
 from ..models.arms import PAD_RADIUS, AnthropomorphicModel, spatial_a255_spec, spatial_a465_spec
 from ..models.trajectories import cooperative_force, quintic, quintic_segment
 from ..sim import ContactSensor, PhysicsSettings, Robot
@@ -243,7 +242,6 @@ class CooperativeGraspEnv(ContactEnv):
             AnthropomorphicModel(spatial_a465_spec("pad")),
             AnthropomorphicModel(spatial_a255_spec("pad"), base_xyz=A255_BASE, base_yaw=A255_YAW),
         ]
-        self.fast = [FastArm(m) for m in self.models]
         self.signs = (-1.0, 1.0)  # phi_1 = b_1 - x_1, phi_2 = x_2 - b_2 (spec A6)
         self.planes = (B1, B2)
         # pad contact point = tip centre + offset (the pads face each other along x)
@@ -394,7 +392,7 @@ class CooperativeGraspEnv(ContactEnv):
 
     def _pads(self, q):
         return np.concatenate(
-            [self.fast[i].fk(q[3 * i : 3 * i + 3]) + self.offsets[i] for i in range(2)]
+            [self.models[i].fk(q[3 * i : 3 * i + 3]) + self.offsets[i] for i in range(2)]
         )
 
     def _observe(self):

@@ -122,7 +122,6 @@ from ..controllers.teleoperation import (
     SLAVE_GAINS,
     HumanIntent,
     MasterSide,
-    RRRKinematics,
     SlaveLaw,
 )
 from ..metrics import contact_losses, tail
@@ -242,8 +241,8 @@ class TeleoperationEnv(ContactEnv):
 
         self.slave_model = AnthropomorphicModel(spatial_a465_spec(), base_xyz=SLAVE_BASE)
         self.master_model = AnthropomorphicModel(haptic_master_spec(), base_xyz=MASTER_BASE)
-        self.kin_s = RRRKinematics(self.slave_model)
-        self.kin_m = RRRKinematics(self.master_model)
+        self.kin_s = self.slave_model
+        self.kin_m = self.master_model
         self.tip_radius = float(self.slave_model.spec.extra["tip_radius"])
         self.master_neutral = np.asarray(MASTER_BASE) + np.asarray(MASTER_NEUTRAL_LOCAL)
 

@@ -358,17 +358,13 @@ class ArmModel:
         return self.chain.coriolis_matrix(q, dq)
 
     def gravity(self, q):
-        return self.chain.gravity(q)
+        """g(q) = rnea(q, 0, 0), (n,)."""
+        z = np.zeros(self.n)
+        return self.chain.rnea(q, z, z)
 
     def inverse_dynamics(self, q, dq, ddq):
-        """H ddq + C(q, dq) dq + D dq + g(q), (n,)."""
-        q, dq, ddq = (np.asarray(v, float) for v in (q, dq, ddq))
-        return (
-            self.mass_matrix(q) @ ddq
-            + self.coriolis_matrix(q, dq) @ dq
-            + self.D @ dq
-            + self.gravity(q)
-        )
+        """H ddq + C(q, dq) dq + D dq + g(q) by recursive Newton-Euler, (n,)."""
+        return self.chain.rnea(q, dq, ddq) + self.D @ np.asarray(dq, float)
 
     def ik(self, x):
         raise NotImplementedError(f"no closed-form IK for {self.spec.name}")
@@ -542,6 +538,37 @@ class AnthropomorphicModel(ArmModel):
     def __init__(self, spec: ChainSpec, base_xyz=(0, 0, 0), base_yaw=0.0):
         super().__init__(spec, task="position", base_xyz=base_xyz, base_yaw=base_yaw)
         self.d1, self.a2, self.a3 = (spec.extra[k] for k in ("d1", "a2", "a3"))
+
+    def fk(self, q):
+        """Tip position in the world: r = a2 c2 + a3 c23, z = d1 + a2 s2 + a3 s23,
+        p = base + R_base (r c1, r s1, z) (joint 1 about +z, joints 2-3 about -y)."""
+        q23 = q[1] + q[2]
+        r = self.a2 * np.cos(q[1]) + self.a3 * np.cos(q23)
+        z = self.d1 + self.a2 * np.sin(q[1]) + self.a3 * np.sin(q23)
+        return self.base_xyz + self.base_R @ np.array([r * np.cos(q[0]), r * np.sin(q[0]), z])
+
+    tip_position = fk
+
+    def jacobian(self, q):
+        """Closed-form d fk / dq in the world frame, (3, 3); complex-step safe."""
+        c1, s1 = np.cos(q[0]), np.sin(q[0])
+        c2, s2 = np.cos(q[1]), np.sin(q[1])
+        c23, s23 = np.cos(q[1] + q[2]), np.sin(q[1] + q[2])
+        r = self.a2 * c2 + self.a3 * c23
+        dr2, dr3 = -self.a2 * s2 - self.a3 * s23, -self.a3 * s23
+        J = np.array(
+            [
+                [-r * s1, dr2 * c1, dr3 * c1],
+                [r * c1, dr2 * s1, dr3 * s1],
+                [0.0 * r, r, self.a3 * c23],
+            ]
+        )
+        return self.base_R @ J
+
+    def jacobian_dot(self, q, u):
+        """Derivative of the Jacobian along u (dJ/dt when dq = u), complex step, (3, 3)."""
+        qc = np.asarray(q, float) + 1e-30j * np.asarray(u, float)
+        return self.jacobian(qc).imag / 1e-30
 
     def ik(self, x, elbow_up: bool = True):
         """Tip position (world) -> q; elbow up (q3 < 0 with the -y joint axes)."""

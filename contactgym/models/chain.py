@@ -76,6 +76,13 @@ class ChainSpec:
         return len(self.movable)
 
 
+def _cross(a, b):
+    """3-vector cross product (np.cross costs ~10x more on tiny arrays); complex-safe."""
+    return np.array(
+        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    )
+
+
 def _rot_rpy(rpy):
     r, p, y = rpy
     cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
@@ -206,11 +213,64 @@ class ChainModel:
         term3 = np.einsum("ijk,k->ij", dH, dq)
         return 0.5 * (term1 + term2 - term3)
 
+    def rnea(self, q, dq, ddq):
+        """H(q) ddq + C(q, dq) dq + g(q) by recursive Newton-Euler (no damping), (n,).
+
+        One forward pass (link velocities and accelerations, the base accelerating at -g0 so
+        gravity needs no separate term) and one backward pass (forces and moments). It is the
+        fast route to inverse dynamics and to g(q) = rnea(q, 0, 0); complex-step safe.
+        """
+        dtype = np.result_type(np.asarray(q), np.asarray(dq), np.asarray(ddq), float)
+        R = np.eye(3, dtype=dtype)
+        p = np.zeros(3, dtype=dtype)
+        w = np.zeros(3, dtype=dtype)
+        dw = np.zeros(3, dtype=dtype)
+        a = -self.g0.astype(dtype)
+        links = []
+        k = 0
+        for i, link in enumerate(self.spec.links):
+            p_joint = p + R @ self._origin_p[i]
+            R = R @ self._origin_R[i]
+            z = None
+            if link.joint == "revolute":
+                R = R @ _rot_axis(self._axis[i], q[k])
+            if link.joint != "fixed":
+                z = R @ self._axis[i]
+            if link.joint == "prismatic":
+                p_joint = p_joint + z * q[k]
+            d = p_joint - p
+            a = a + _cross(dw, d) + _cross(w, _cross(w, d))
+            if link.joint == "revolute":
+                dw = dw + z * ddq[k] + _cross(w, z * dq[k])
+                w = w + z * dq[k]
+                k += 1
+            elif link.joint == "prismatic":
+                a = a + z * ddq[k] + 2.0 * _cross(w, z * dq[k])
+                k += 1
+            p = p_joint
+            c = R @ np.asarray(link.com, float)
+            inertia = R @ np.diag(link.inertia) @ R.T
+            force = link.mass * (a + _cross(dw, c) + _cross(w, _cross(w, c)))
+            moment = inertia @ dw + _cross(w, inertia @ w)
+            links.append((link.joint, p, z, c, force, moment))
+        tau = np.zeros(self.n, dtype=dtype)
+        f_next = np.zeros(3, dtype=dtype)
+        n_next = np.zeros(3, dtype=dtype)
+        p_next = None
+        for joint, p, z, c, force, moment in reversed(links):
+            n = moment + _cross(c, force) + n_next
+            if p_next is not None:
+                n = n + _cross(p_next - p, f_next)
+            f_next = force + f_next
+            n_next, p_next = n, p
+            if joint == "revolute":
+                k -= 1
+                tau[k] = z @ n
+            elif joint == "prismatic":
+                k -= 1
+                tau[k] = z @ f_next
+        return tau
+
     def inverse_dynamics(self, q, dq, ddq):
         """H ddq + C dq + D dq + g, (n,)."""
-        return (
-            self.mass_matrix(q) @ ddq
-            + self.coriolis_matrix(q, dq) @ dq
-            + self.D @ np.asarray(dq, float)
-            + self.gravity(q)
-        )
+        return self.rnea(q, dq, ddq) + self.D @ np.asarray(dq, float)
