@@ -10,6 +10,7 @@
   <link name="slider">
     <inertial><origin xyz="0 0 0" rpy="0 0 0"/><mass value="10"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial>
     <visual><origin xyz="0 0 0" rpy="0 0 0"/><geometry><box size="0.06 0.06 0.06"/></geometry><material name="grey"/></visual>
+    <collision><origin xyz="0.05 0 0" rpy="0 0 0"/><geometry><sphere radius="0.02"/></geometry></collision>
   </link>
   <joint name="joint_slider" type="prismatic">
     <parent link="base"/><child link="slider"/>
@@ -21,7 +22,6 @@
   <link name="tip">
     <inertial><origin xyz="0 0 0" rpy="0 0 0"/><mass value="0"/><inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial>
     <visual><origin xyz="0 0 0" rpy="0 0 0"/><geometry><sphere radius="0.02"/></geometry><material name="orange"/></visual>
-    <collision><origin xyz="0 0 0" rpy="0 0 0"/><geometry><sphere radius="0.02"/></geometry></collision>
   </link>
   <joint name="joint_tip" type="fixed">
     <parent link="slider"/><child link="tip"/>

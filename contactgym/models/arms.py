@@ -252,7 +252,15 @@ def drillbot_spec() -> ChainSpec:
 
 
 def slider_spec(mass: float = 10.0, tip_radius: float = 0.02) -> ChainSpec:
-    """1-DOF prismatic slider along x (paper 003's 1-DOF case), sphere face for one contact."""
+    """1-DOF prismatic slider along x (paper 003's 1-DOF case), sphere face for one contact.
+
+    The collision sphere sits on the slider link itself (at the tip frame's offset): PyBullet
+    3.2.7 detects contacts of a fixed-joint child of a prismatic joint but never applies their
+    impulses (the slider passes through the wall), so the ``tip`` link is a frame and a visual.
+    The actuator limit of 1e6 N stands for the ideal force source of paper 003 (impedance masses
+    down to 0.01 kg command ~1e5 N at impact).
+    """
+    offset = 0.03 + tip_radius
     links = (
         LinkSpec(
             name="slider",
@@ -261,14 +269,14 @@ def slider_spec(mass: float = 10.0, tip_radius: float = 0.02) -> ChainSpec:
             mass=mass,
             inertia=(0.01, 0.01, 0.01),
             visual=("box", (0.06, 0.06, 0.06), (0.0, 0.0, 0.0)),
+            collision=("sphere", (tip_radius,), (offset, 0.0, 0.0)),
             limit=(-1.0, 1.0),
         ),
         LinkSpec(
             name="tip",
             joint="fixed",
-            origin_xyz=(0.03 + tip_radius, 0.0, 0.0),
+            origin_xyz=(offset, 0.0, 0.0),
             visual=("sphere", (tip_radius,), (0.0, 0.0, 0.0)),
-            collision=("sphere", (tip_radius,), (0.0, 0.0, 0.0)),
         ),
     )
     return ChainSpec(
@@ -276,7 +284,7 @@ def slider_spec(mass: float = 10.0, tip_radius: float = 0.02) -> ChainSpec:
         links=links,
         gravity=(0.0, 0.0, -G0),
         notes="1-DOF impact slider along x (placeholder, paper 003)",
-        extra={"torque_limit": (2000.0,), "tip_radius": tip_radius},
+        extra={"torque_limit": (1.0e6,), "tip_radius": tip_radius},
     )
 
 

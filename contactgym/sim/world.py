@@ -91,6 +91,7 @@ class World:
             numSubSteps=0,
             numSolverIterations=int(s.solver_iterations),
             deterministicOverlappingPairs=1,
+            contactSlop=float(s.contact_slop),
         )
         if s.contact_erp is not None:
             params["contactERP"] = float(s.contact_erp)

@@ -1,0 +1,352 @@
+"""Paper 003's impedance control through an impact, with impedance-mass switching (numpy only).
+
+One inner loop serves every baseline and the RL wrappers:
+
+    (8)  X''_d = I_d^-1 (FF + F - B_d X' - K_d X)          impedance target, F = force on the robot
+    (7)  F_tau = B(X) X''_d + C + L - F   (joint space:  tau = H J^-1 (X''_d - J' q') + C q' + D q'
+                                            + g - J^T F)   decoupling, so that X'' = X''_d
+
+on top of which a *schedule* chooses (M_d, B_d) of the normal axis each control period:
+
+* ``"fixed"``: constant M_d, B_d.
+* ``"mass_switching"``: the reconstructed law (37) (spec 003.2, A19): M_d = M_min when x' x'' < 0
+  (kinetic energy turning into elastic energy), M_max when x' x'' > 0, hold when x' x'' = 0, on
+  the *measured* velocity and acceleration; with the stop-switching rule of A23 under noise.
+* ``"mass_switching_readjust"``: plus the damping readjustment (42)-(50) (spec 003.3) in the
+  "literal" ([50] as printed: B_d += 4 w^2) or "minimal" (ours: B_d = 1.01 sqrt(B_d^2 + 4 M_min^2
+  w^2), which needs no knowledge of B_e) mode.
+
+Discretisation (ours): the target (8) is held over a control period T with the damping term
+integrated exactly, X''_d = N/M_d * (1 - exp(-a))/a with a = B_d T / M_d and N the numerator of
+(8). For a -> 0 this is (8); for the literal [50] damping (a ~ 40 at T = 10 us) it is the
+dead-beat velocity stop instead of the explicit-Euler blow-up the spec warns about (003.3).
+
+Wrappers drive the loop through :meth:`ImpactImpedancePolicy.act_impedance` (any M_d, B_d, K_d
+per step) or by setting ``policy.schedule``'s current values.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .base import Policy, torque_to_action
+
+
+def held_damping_factor(a):
+    """(1 - exp(-a))/a, the mean of exp(-s) over [0, a] (1 at a = 0)."""
+    a = np.asarray(a, float)
+    small = np.abs(a) < 1e-8
+    safe = np.where(small, 1.0, a)
+    return np.where(small, 1.0 - a / 2.0, -np.expm1(-safe) / safe)
+
+
+class ImpedanceLoop:
+    """The impedance target (8) for m task axes (diagonal I_d = M_d, B_d, K_d; arrays (m,)).
+
+    ``x`` is measured from ``x_ref`` (so K_d pulls to x_ref); ``dt`` is the hold period of the
+    exact damping discretisation (``None``: plain (8)).
+    """
+
+    def __init__(self, M_d, B_d, K_d, ff, x_ref=0.0, dt: float | None = None):
+        self.M_d = np.atleast_1d(np.asarray(M_d, float)).copy()
+        m = self.M_d.size
+        self.B_d = np.broadcast_to(np.asarray(B_d, float), (m,)).copy()
+        self.K_d = np.broadcast_to(np.asarray(K_d, float), (m,)).copy()
+        self.ff = np.broadcast_to(np.asarray(ff, float), (m,)).copy()
+        self.x_ref = np.broadcast_to(np.asarray(x_ref, float), (m,)).copy()
+        self.dt = dt
+
+    def numerator(self, x, v, F, B_d=None, K_d=None):
+        """N = FF + F - B_d X' - K_d (X - X_ref), (m,)."""
+        B_d = self.B_d if B_d is None else B_d
+        K_d = self.K_d if K_d is None else K_d
+        return self.ff + np.asarray(F, float) - B_d * v - K_d * (np.asarray(x, float) - self.x_ref)
+
+    def accel(self, x, v, F, M_d=None, B_d=None, K_d=None):
+        """X''_d of (8), with the held-damping discretisation when ``dt`` is set, (m,)."""
+        M_d = self.M_d if M_d is None else np.asarray(M_d, float)
+        B_d = self.B_d if B_d is None else np.asarray(B_d, float)
+        if np.any(M_d <= 0):
+            raise ValueError(f"impedance mass M_d must be positive, got {M_d!r}")
+        a = self.numerator(x, v, F, B_d, K_d) / M_d  # (8)
+        if self.dt is not None:
+            a = a * held_damping_factor(B_d * self.dt / M_d)
+        return a
+
+
+class MassSwitching:
+    """The reconstructed switching law (37): M_min when v a < 0, M_max when v a > 0, else hold."""
+
+    def __init__(self, M_min: float, M_max: float, M_start: float | None = None):
+        if not (0 < M_min <= M_max):
+            raise ValueError(f"need 0 < M_min <= M_max, got {M_min!r}, {M_max!r}")
+        self.M_min, self.M_max = float(M_min), float(M_max)
+        self.M = float(M_max if M_start is None else M_start)
+        self.switches = 0
+
+    def select(self, v: float, a: float) -> float:
+        p = float(v) * float(a)
+        new = self.M_min if p < 0 else self.M_max if p > 0 else self.M  # (37)
+        if new != self.M:
+            self.switches += 1
+        self.M = new
+        return new
+
+
+class DampingReadjust:
+    """(41)-(50): the reduction (M_min) phases get a damping that grows from phase to phase.
+
+    The frequency of the last reduction phase is w = pi / (2 (t_f - t_i)) [42] (a quarter
+    period); the next value is computed then and applied from the next reduction phase on
+    (spec 003.3 timing). Rising phases use ``B_nom`` (A25). ``max_updates`` caps the updates
+    (once a phase is overdamped [42] no longer measures a frequency).
+    """
+
+    def __init__(
+        self, M_min, B_nom=1.0, mode="minimal", margin=1.01, max_updates=1, debounce=0.0, dt=0.0
+    ):
+        if mode not in ("literal", "minimal"):
+            raise ValueError(f"readjust mode must be 'literal' or 'minimal', got {mode!r}")
+        self.M_min, self.B_nom, self.mode = float(M_min), float(B_nom), mode
+        self.margin, self.max_updates = float(margin), int(max_updates)
+        self.B_reduction = float(B_nom)  # B_d(2) = B_nom
+        self.updates = 0
+        self.omega_hat = float("nan")
+        self.debounce, self._dt = float(debounce), float(dt)
+        self._phase_start = None
+        self._last_reducing = None
+
+    def minimal_damping(self, B: float) -> float:
+        """margin * sqrt(B^2 + 4 M_min^2 w^2) with the measured w (about critical damping)."""
+        return self.margin * np.sqrt(B**2 + 4.0 * self.M_min**2 * self.omega_hat**2)
+
+    def next_value(self, B: float, omega: float) -> float:
+        if self.mode == "literal":
+            return B + self.margin * 4.0 * omega**2  # [50] as printed
+        return self.margin * np.sqrt(B**2 + 4.0 * self.M_min**2 * omega**2)  # [45] with M_d^2
+
+    def damping(self, t: float, reducing: bool, was_reducing: bool) -> float:
+        """B_d for the period starting at t. A reduction phase ends once the mode has not been
+        M_min for ``debounce`` seconds (noise makes the law chatter at the phase ends); its
+        duration runs from its first to its last M_min period."""
+        if reducing:
+            if self._phase_start is None:
+                self._phase_start = t
+            self._last_reducing = t
+        elif self._phase_start is not None and t - self._last_reducing >= self.debounce:
+            duration = (
+                t - self._phase_start
+                if self.debounce <= 0
+                else (self._last_reducing - self._phase_start + self._dt)
+            )
+            if duration > 0 and self.updates < self.max_updates:
+                self.omega_hat = np.pi / (2.0 * duration)  # [42]
+                self.B_reduction = self.next_value(self.B_reduction, self.omega_hat)
+                self.updates += 1
+            self._phase_start = None
+        return self.B_reduction if reducing else self.B_nom
+
+
+class StopSwitching:
+    """A23: stop switching once a whole phase (between two switches) had max|v| < factor *
+    (velocity-noise bound). Disabled when the bound or the factor is 0."""
+
+    def __init__(self, velocity_noise: float, factor: float = 3.0):
+        self.threshold = float(factor) * float(velocity_noise)
+        self.stopped = False
+        self._vmax = None  # no phase has started yet
+
+    def update(self, v: float, switched: bool) -> bool:
+        if self.threshold <= 0 or self.stopped:
+            return self.stopped
+        if switched:
+            if self._vmax is not None and self._vmax < self.threshold:
+                self.stopped = True
+                return True
+            self._vmax = 0.0
+        if self._vmax is not None:
+            self._vmax = max(self._vmax, abs(float(v)))
+        else:
+            self._vmax = abs(float(v))
+        return self.stopped
+
+
+class ImpactImpedancePolicy(Policy):
+    """The three impact baselines on one inner loop (module docstring); works for the slider
+    (``Impact-v0``) and the planar arm (``ArmImpact-v0``) through the context's ``plant``.
+
+    Gains (normal axis): ``M_d`` (fixed mass), ``M_min``/``M_max`` (switching), ``B_d``
+    (nominal damping), ``K_d``, ``stop_factor`` (A23; 0 disables), ``stop_hold`` (after the stop:
+    0 = hold M_max as A23 says, 1 = hold M_min with the "minimal" damping of the first measured
+    reduction phase, ours), ``margin``/``max_updates``/``debounce`` (readjust: the phase-end
+    debounce time, s, against chattering under noise). The ``schedule`` and the readjust
+    ``mode`` are constructor options.
+    """
+
+    default_gains = {
+        "M_d": 10.0,
+        "M_min": 1.0,
+        "M_max": 10.0,
+        "B_d": 1.0,
+        "K_d": 0.0,
+        "stop_factor": 3.0,
+        "stop_hold": 1.0,
+        "margin": 1.01,
+        "max_updates": 1.0,
+        "debounce": 5e-4,
+    }
+    gain_ranges = {
+        "M_d": (1e-3, 1e4),
+        "M_min": (1e-3, 1e4),
+        "M_max": (1e-3, 1e4),
+        "B_d": (0.0, 1e8),
+        "K_d": (0.0, 1e8),
+        "stop_factor": (0.0, 100.0),
+        "stop_hold": (0.0, 1.0),
+        "margin": (1.0, 10.0),
+        "max_updates": (0.0, 1000.0),
+        "debounce": (0.0, 0.1),
+    }
+    schedules = ("fixed", "mass_switching", "mass_switching_readjust")
+
+    def __init__(self, env, schedule: str = "fixed", mode: str = "minimal", **gains):
+        if schedule not in self.schedules:
+            raise ValueError(f"schedule must be one of {self.schedules}, got {schedule!r}")
+        if mode not in ("literal", "minimal"):
+            raise ValueError(f"readjust mode must be 'literal' or 'minimal', got {mode!r}")
+        self.schedule, self.mode = schedule, mode
+        super().__init__(env, **gains)
+
+    def _reset(self, context: dict) -> None:
+        g = self.gains
+        self.plant = context["plant"]
+        self.dt = context["dt"]
+        self.torque_limit = np.asarray(context["torque_limit"], float)
+        self.telemetry = context.get("telemetry")
+        self.axis = int(context["normal_axis"])
+        loop = context["impedance"]  # task-axis impedance of the non-normal axes, known ff
+        M_d, B_d, K_d = (np.array(loop[k], float) for k in ("M_d", "B_d", "K_d"))
+        start = g["M_max"] if self.schedule != "fixed" else g["M_d"]
+        M_d[self.axis], B_d[self.axis], K_d[self.axis] = start, g["B_d"], g["K_d"]
+        self.loop = ImpedanceLoop(M_d, B_d, K_d, loop["ff"], loop.get("x_ref", 0.0), self.dt)
+        if self.schedule != "fixed" and g["M_min"] > g["M_max"]:
+            raise ValueError(f"M_min = {g['M_min']} exceeds M_max = {g['M_max']}")
+        self.switching = MassSwitching(g["M_min"], g["M_max"]) if self.schedule != "fixed" else None
+        mode = self.mode if self.schedule == "mass_switching_readjust" else "minimal"
+        updates = int(g["max_updates"]) if self.schedule == "mass_switching_readjust" else 1
+        self.tracker = DampingReadjust(
+            g["M_min"], g["B_d"], mode, g["margin"], updates, g["debounce"], self.dt
+        )
+        self.stop = StopSwitching(context.get("velocity_noise", 0.0), g["stop_factor"])
+        self._reducing = False
+        self._steps = 0
+
+    # ------------------------------------------------------------------ schedule
+    def _normal_impedance(self, v: float, a: float, t: float) -> tuple[float, float]:
+        """(M_d, B_d) of the normal axis for this period."""
+        g = self.gains
+        if self.switching is None:
+            return g["M_d"], g["B_d"]
+        sw = self.switching
+        if not self.stop.stopped:
+            before = sw.switches
+            sw.select(v, a)  # (37)
+            self.stop.update(v, sw.switches != before)
+        reducing = sw.M == sw.M_min and sw.M_min < sw.M_max
+        B_reduction = self.tracker.damping(t, reducing, self._reducing)  # (42)-(50)
+        self._reducing = reducing
+        if self.stop.stopped:
+            if g["stop_hold"] and np.isfinite(self.tracker.omega_hat):
+                # ours: hold M_min with the "minimal" damping of the first measured phase
+                return sw.M_min, self.tracker.minimal_damping(g["B_d"])
+            return sw.M_max, g["B_d"]  # A23 as written: hold M_max
+        if self.schedule == "mass_switching_readjust":
+            return sw.M, B_reduction
+        return sw.M, g["B_d"]
+
+    def act(self, obs) -> np.ndarray:
+        x, v, a, F = self.plant.task_state(obs)
+        n = self.axis
+        M, B = self._normal_impedance(v[n], a[n], float(np.asarray(obs["time"]).reshape(-1)[0]))
+        M_d, B_d = self.loop.M_d.copy(), self.loop.B_d.copy()
+        M_d[n], B_d[n] = M, B
+        return self._act(obs, x, v, F, M_d, B_d, None)
+
+    def act_impedance(self, obs, M_d, B_d, K_d=None) -> np.ndarray:
+        """One period of the inner loop with the normal axis' (M_d, B_d[, K_d]) given (for the
+        RL wrappers); bypasses the schedule."""
+        x, v, _, F = self.plant.task_state(obs)
+        n = self.axis
+        Md, Bd, Kd = self.loop.M_d.copy(), self.loop.B_d.copy(), self.loop.K_d.copy()
+        Md[n], Bd[n] = float(M_d), float(B_d)
+        if K_d is not None:
+            Kd[n] = float(K_d)
+        return self._act(obs, x, v, F, Md, Bd, Kd)
+
+    def _act(self, obs, x, v, F, M_d, B_d, K_d) -> np.ndarray:
+        xdd = self.loop.accel(x, v, F, M_d, B_d, K_d)  # (8)
+        tau = self.plant.torque(obs, xdd, F)  # (7)
+        if self.telemetry is not None:
+            self.telemetry["M_d"] = float(M_d[self.axis])
+            self.telemetry["B_d"] = float(B_d[self.axis])
+            self.telemetry["switches"] = self.switching.switches if self.switching else 0
+            self.telemetry["stopped"] = bool(self.stop.stopped)
+        self._steps += 1
+        return torque_to_action(tau, self.torque_limit)
+
+    @property
+    def switches(self) -> int:
+        return self.switching.switches if self.switching else 0
+
+
+class SliderPlant:
+    """Task state and decoupling (7) of the 1-DOF slider: u = m X''_d - F."""
+
+    def __init__(self, mass: float):
+        self.mass = float(mass)
+
+    @staticmethod
+    def task_state(obs):
+        f = lambda k: np.asarray(obs[k], float).reshape(1)
+        return f("position"), f("velocity"), f("acceleration"), f("force")
+
+    def torque(self, obs, xdd, F):
+        return self.mass * xdd - F  # (7) with B = m, C = L = 0
+
+
+class PlanarArmPlant:
+    """Task state and decoupling (7) of the planar arm in joint space (task X = (x, y, phi)):
+    tau = H J^-1 (X''_d - J' q') + C q' + D q' + g - J^T F."""
+
+    def __init__(self, model):
+        self.model = model
+
+    @staticmethod
+    def task_state(obs):
+        f = lambda k: np.asarray(obs[k], float)
+        F = np.zeros(3)
+        F[:2] = f("force")
+        return f("position"), f("velocity"), f("acceleration"), F
+
+    def torque(self, obs, xdd, F):
+        m = self.model
+        q, dq = np.asarray(obs["q"], float), np.asarray(obs["dq"], float)
+        J = m.jacobian(q)
+        qdd = np.linalg.solve(J, xdd - m.jacobian_dot(q, dq) @ dq)
+        return m.inverse_dynamics(q, dq, qdd) - J.T @ F  # (7) in joint space
+
+
+def make_fixed(env, **gains):
+    return ImpactImpedancePolicy(env, "fixed", **gains)
+
+
+def make_mass_switching(env, **gains):
+    return ImpactImpedancePolicy(env, "mass_switching", **gains)
+
+
+def make_mass_switching_readjust(env, mode: str = "minimal", **gains):
+    return ImpactImpedancePolicy(env, "mass_switching_readjust", mode=mode, **gains)
+
+
+def make_mass_switching_readjust_literal(env, **gains):
+    return ImpactImpedancePolicy(env, "mass_switching_readjust", mode="literal", **gains)

@@ -1,0 +1,535 @@
+"""Impact-v0 and ArmImpact-v0: impedance control through a stiff impact (paper 003, Zotovic &
+Valera 2009), on a compliant wall simulated by PyBullet's global CFM/ERP spring-damper.
+
+Both envs start at the instant of impact (the tip touches the wall at t = 0 moving into it at v0)
+and run for ``duration`` seconds. The task is to bring the normal contact force to the reference
+ff quickly, with a low peak and without bouncing. See the class docstrings.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from gymnasium import spaces
+
+from ..controllers.impedance import PlanarArmPlant, SliderPlant
+from ..models.arms import PlanarA465Model, SliderModel
+from ..models.constraints import Plane
+from ..models.impact import Wall, impact_metrics, impedance_response
+from ..sim import ContactParameters, ContactSensor, PhysicsSettings, Robot, build_surface
+from .base import ContactEnv, torque_action_space, vector_box
+
+#: nominal environment of paper 003 (spec 003.5) and the randomisation ranges (ours)
+NOMINAL = {"K_e": 1.0e6, "B_e": 10.0, "v0": 0.1, "x_e": 0.0, "ff": 100.0}
+RANDOM_RANGES = {
+    "K_e": (1.0e4, 1.0e6),  # log-uniform (issue)
+    "B_e": (1.0, 100.0),  # log-uniform
+    "v0": (0.05, 0.2),  # uniform, m/s
+    "x_e": (-0.01, 0.01),  # uniform, m: the wall position (the tip starts touching it)
+}
+NOISE_DEFAULT = {"velocity": 0.01, "acceleration": 10.0}  # spec A22 (0.1 m/s is the variant)
+OPTION_KEYS = frozenset({"K_e", "B_e", "v0", "x_e", "ff", "randomize"})
+
+
+def _impact_physics(dt: float, K_e: float, B_e: float, base: PhysicsSettings) -> PhysicsSettings:
+    """Global compliant contact (spec pybullet_notes): CFM = 1/B_e, ERP = K_e dt / B_e."""
+    return base.with_(contact_erp=K_e * dt / B_e, global_cfm=1.0 / B_e)
+
+
+class _ImpactEnv(ContactEnv):
+    """Shared task logic of the two impact envs (subclasses set the robot and the geometry)."""
+
+    max_penetration = 0.05
+    reset_option_keys = OPTION_KEYS
+    baselines = {
+        "fixed": "contactgym.controllers.impedance:make_fixed",
+        "mass_switching": "contactgym.controllers.impedance:make_mass_switching",
+        "mass_switching_readjust": "contactgym.controllers.impedance:make_mass_switching_readjust",
+        "mass_switching_readjust_literal": (
+            "contactgym.controllers.impedance:make_mass_switching_readjust_literal"
+        ),
+    }
+    band_pct = 5.0
+
+    def __init__(
+        self,
+        render_mode: str | None = None,
+        physics: dict | None = None,
+        duration: float = 0.3,
+        noise: bool | dict = False,
+        K_e: float = NOMINAL["K_e"],
+        B_e: float = NOMINAL["B_e"],
+        v0: float = NOMINAL["v0"],
+        x_e: float = NOMINAL["x_e"],
+        ff: float = NOMINAL["ff"],
+        randomize: bool = False,
+    ):
+        super().__init__(render_mode=render_mode, physics=physics)
+        if not (np.isfinite(duration) and duration > 0):
+            raise ValueError(f"duration must be a positive number of seconds, got {duration!r}")
+        self.duration = float(duration)
+        self.n_steps = max(1, int(round(self.duration / self.settings.control_dt)))
+        self.noise = self._check_noise(noise)
+        self.defaults = self._check_params(
+            {"K_e": K_e, "B_e": B_e, "v0": v0, "x_e": x_e, "ff": ff}, "constructor"
+        )
+        self.randomize = bool(randomize)
+        self.params = dict(self.defaults)
+        self._build_spaces()
+
+    # -------------------------------------------------------------- arguments
+    @staticmethod
+    def _check_noise(noise) -> dict:
+        if noise is False or noise is None:
+            return {"velocity": 0.0, "acceleration": 0.0}
+        if noise is True:
+            return dict(NOISE_DEFAULT)
+        if not isinstance(noise, dict) or set(noise) - set(NOISE_DEFAULT):
+            raise ValueError(
+                f"noise must be a bool or a dict with keys {sorted(NOISE_DEFAULT)}, got {noise!r}"
+            )
+        out = dict(NOISE_DEFAULT)
+        out.update(noise)
+        for k, v in out.items():
+            if not (isinstance(v, (int, float)) and np.isfinite(v) and v >= 0):
+                raise ValueError(f"noise bound {k!r} must be a finite number >= 0, got {v!r}")
+        return {k: float(v) for k, v in out.items()}
+
+    @staticmethod
+    def _check_params(p: dict, where: str) -> dict:
+        out = {}
+        for k, v in p.items():
+            if isinstance(v, bool) or not isinstance(v, (int, float, np.floating, np.integer)):
+                raise ValueError(f"{where}: {k} must be a number, got {v!r}")
+            v = float(v)
+            if not np.isfinite(v):
+                raise ValueError(f"{where}: {k} must be finite, got {v!r}")
+            out[k] = v
+        if "K_e" in out and not (1e3 <= out["K_e"] <= 1e8):
+            raise ValueError(f"{where}: K_e must lie in [1e3, 1e8] N/m, got {out['K_e']!r}")
+        if "B_e" in out and not (0.1 <= out["B_e"] <= 1e4):
+            raise ValueError(
+                f"{where}: B_e must lie in [0.1, 1e4] N s/m (the global CFM is 1/B_e), "
+                f"got {out['B_e']!r}"
+            )
+        if "v0" in out and not (0.0 < out["v0"] <= 2.0):
+            raise ValueError(f"{where}: v0 must lie in (0, 2] m/s, got {out['v0']!r}")
+        if "x_e" in out and abs(out["x_e"]) > 0.1:
+            raise ValueError(f"{where}: x_e must lie in [-0.1, 0.1] m, got {out['x_e']!r}")
+        if "ff" in out and not (0.0 < out["ff"] <= 1000.0):
+            raise ValueError(f"{where}: ff must lie in (0, 1000] N, got {out['ff']!r}")
+        return out
+
+    def _episode_params(self, options: dict) -> dict:
+        randomize = options.pop("randomize", self.randomize)
+        if not isinstance(randomize, (bool, np.bool_)):
+            raise ValueError(f"reset option randomize must be a bool, got {randomize!r}")
+        p = dict(self.defaults)
+        if randomize:
+            rng = self.np_random
+            lo, hi = RANDOM_RANGES["K_e"]
+            p["K_e"] = float(np.exp(rng.uniform(np.log(lo), np.log(hi))))
+            lo, hi = RANDOM_RANGES["B_e"]
+            p["B_e"] = float(np.exp(rng.uniform(np.log(lo), np.log(hi))))
+            p["v0"] = float(rng.uniform(*RANDOM_RANGES["v0"]))
+            p["x_e"] = float(rng.uniform(*RANDOM_RANGES["x_e"]))
+        p.update(self._check_params(options, "reset options"))
+        return p
+
+    # ------------------------------------------------------------------ hooks
+    def _build(self, options: dict) -> None:
+        self.params = p = self._episode_params(options)
+        world = self.world
+        world.settings = _impact_physics(world.dt, p["K_e"], p["B_e"], self.settings)
+        world.configure()  # per-episode K_e, B_e
+        self.wall = Wall(p["K_e"], p["B_e"], p["x_e"])
+        self._build_scene(p)
+        self.sensor = ContactSensor(world, self.robot.body, self.contact_link, self.surface)
+        self._reading = self.sensor.read()
+        self._state = self.robot.state()
+        self._v_prev = self._true_velocity()
+        self._acc = np.zeros_like(self._v_prev)
+        self._noise_draw()
+        self.telemetry = {}
+        self.episode_log = None
+        self._log = {k: [] for k in self._log_keys}
+        self._log_step(self._observe_raw())
+
+    def _noise_draw(self):
+        n = self._v_prev.size
+        nv, na = self.noise["velocity"], self.noise["acceleration"]
+        rng = self.np_random
+        self._nv = rng.uniform(-nv, nv, n) if nv > 0 else np.zeros(n)
+        self._na = rng.uniform(-na, na, n) if na > 0 else np.zeros(n)
+
+    def _apply_action(self, action: np.ndarray) -> None:
+        self.robot.set_torques(np.asarray(action, float) * self.torque_limit)
+
+    def _observe(self) -> dict:
+        if self._steps > 0:
+            self._reading = self.sensor.read()
+            self._state = self.robot.state()
+            v = self._true_velocity()
+            self._acc = (v - self._v_prev) / self.settings.control_dt  # x''_{k-1} (spec 003.4)
+            self._v_prev = v
+            self._noise_draw()
+        return self._observe_raw()
+
+    def _reward(self, obs: dict) -> float:
+        """-|F_c - ff|/ff integrated over the control period, in ms."""
+        err = abs(self._reading.normal_force - self.params["ff"]) / self.params["ff"]
+        return -err * self.settings.control_dt * 1e3
+
+    def _task_done(self):
+        return False, self._steps >= self.n_steps
+
+    def _contact_info(self):
+        r = self._reading
+        return bool(r.in_contact), float(r.normal_force)
+
+    def _penetration(self) -> float:
+        return float(self._reading.penetration)
+
+    def _is_success(self) -> bool:
+        ff = self.params["ff"]
+        return abs(self._reading.normal_force - ff) <= self.band_pct / 100.0 * ff
+
+    def _after_step(self, obs: dict) -> None:
+        self._log_step(obs)
+
+    def _log_step(self, obs) -> None:
+        r = self._reading
+        n = self.normal_axis
+        log = self._log
+        log["t"].append(self.world.time)
+        log["position"].append(float(self._true_position()[n]))
+        log["velocity"].append(float(self._v_prev[n]))
+        log["acceleration"].append(float(self._acc[n]))
+        log["velocity_measured"].append(float(obs["velocity"][n]))
+        log["acceleration_measured"].append(float(obs["acceleration"][n]))
+        log["force"].append(float(r.normal_force))
+        log["in_contact"].append(bool(r.in_contact))
+        log["M_d"].append(float(self.telemetry.get("M_d", np.nan)))
+        log["B_d"].append(float(self.telemetry.get("B_d", np.nan)))
+
+    _log_keys = (
+        "t",
+        "position",
+        "velocity",
+        "acceleration",
+        "velocity_measured",
+        "acceleration_measured",
+        "force",
+        "in_contact",
+        "M_d",
+        "B_d",
+    )
+
+    def _episode_metrics(self, unstable: bool) -> dict:
+        log = {k: np.asarray(v) for k, v in self._log.items()}
+        self.episode_log = log
+        p = self.params
+        m = impact_metrics(log["t"], log["force"], log["in_contact"], p["ff"], self.band_pct)
+        m["switches"] = int(self.telemetry.get("switches", 0))
+        m.update(self._exact_check(log, m))
+        m["unstable"] = bool(unstable)
+        m["success"] = bool(not unstable and np.isfinite(m["settling_time_ms"]))
+        for k in ("K_e", "B_e", "v0"):
+            m[k] = p[k]
+        return m
+
+    def _exact_check(self, log, m) -> dict:
+        """Errors against the exact linear model [10] when the impedance was constant."""
+        nan = {"peak_err_vs_exact_pct": float("nan"), "duration_err_vs_exact_pct": float("nan")}
+        Md, Bd = log["M_d"][1:], log["B_d"][1:]
+        if Md.size == 0 or not np.all(np.isfinite(Md)) or np.ptp(Md) > 0 or np.ptp(Bd) > 0:
+            return nan
+        p = self.params
+        half_period = np.pi * np.sqrt(Md[0] / p["K_e"])
+        horizon = min(self.duration, 1.5 * half_period)
+        ref = impedance_response(
+            Md[0], Bd[0], 0.0, p["ff"], self.wall, p["v0"], horizon, half_period / 5000
+        )
+        ex = impact_metrics(ref["t"], ref["force"], ref["in_contact"], p["ff"], self.band_pct)
+        if not ex["contact_losses"]:
+            return nan
+        return {
+            "peak_err_vs_exact_pct": 100 * (m["peak_force_N"] / ex["peak_force_N"] - 1),
+            "duration_err_vs_exact_pct": 100
+            * (m["contact_duration_ms"] / ex["contact_duration_ms"] - 1),
+        }
+
+
+class ImpactEnv(_ImpactEnv):
+    """Paper 003's 1-DOF impact: a 10 kg prismatic slider hits a compliant wall.
+
+    ## Description
+    A slider of mass m = 10 kg moves along +x and touches a wall at x_e at t = 0 with velocity
+    v0. The wall is a unilateral spring-damper F_c = K_e (x - x_e) + B_e x' >= 0 [9] (K_e, B_e
+    unknown to the controller). The actuator force should bring F_c to ff without a large peak
+    and without bouncing. The exact solution of this linear model (``models.impact``) is the
+    reference the simulation is checked against.
+
+    ## Action Space
+    ``Box(-1, 1, (1,), float32)``: the actuator force u = a * 1e6 N (an ideal force source; the
+    baselines' impedance masses down to 0.01 kg command ~1e5 N at impact).
+
+    ## Observation Space
+    ``Dict`` of float64 boxes:
+
+    | key | shape | meaning |
+    |---|---|---|
+    | position | (1,) | tip centre x (m, world; the wall position is unknown) |
+    | velocity | (1,) | x' (m/s) + uniform noise n_v |
+    | acceleration | (1,) | measured x'' of the last period, (v_k - v_{k-1})/T + noise n_a |
+    | force | (1,) | contact force on the robot along +x (N), = -F_c |
+    | normal_force | (1,) | F_c >= 0 (N) |
+    | force_ref | (1,) | ff (N) |
+    | time | (1,) | t (s) |
+
+    ## Rewards
+    -|F_c - ff|/ff per control period, times the period in ms (the negative time integral of
+    the relative force error, in ms).
+
+    ## Starting State
+    Tip touching the wall (x = x_e) at velocity v0 (default 0.1 m/s), t = 0.
+
+    ## Episode End
+    Truncated after ``duration`` (default 0.3 s); terminated with ``info["unstable"]`` if the
+    state is not finite or the penetration exceeds 5 cm.
+
+    ## Arguments
+    ``physics`` (dict of PhysicsSettings fields; default dt = 1e-5 s, 1 physics step per control
+    period), ``duration``, ``noise`` (False; True = uniform bounds 0.01 m/s and 10 m/s^2 on
+    velocity and acceleration, or a dict ``{"velocity": b_v, "acceleration": b_a}``), ``K_e``,
+    ``B_e``, ``v0``, ``x_e``, ``ff`` (nominal values) and ``randomize``. ``reset(options=...)``
+    accepts ``K_e, B_e, v0, x_e, ff`` and ``randomize`` (K_e log-uniform in [1e4, 1e6] N/m, B_e
+    log-uniform in [1, 100] N s/m, v0 uniform in [0.05, 0.2] m/s, x_e uniform in [-0.01, 0.01]
+    m; explicitly given keys win).
+
+    ## Physics
+    | setting | value |
+    |---|---|
+    | physics step / control period | 1e-5 s / 1e-5 s |
+    | contact | global CFM = 1/B_e, contact ERP = K_e dt/B_e (re-applied each reset), slop 0 |
+    | solver iterations | 10; gravity along -z (normal to the motion) |
+    | restitution, friction | 0 |
+    | contact sensor | sum of getContactPoints normal forces on the slider's sphere face |
+
+    Accuracy (measured, ``fixed`` baseline against the exact model at the defaults): peak force
+    +0.04 %, first-contact duration -0.1 %, coefficient of restitution 0.9927 vs 0.9927 exact.
+    At dt = 1e-4 the fixed-impedance peak is +0.36 %, but the switching baselines with M_min <= 1
+    kg need a control period well below 1/omega = sqrt(M_min/K_e) (1 ms at 10 kg, 32 us at 1 kg,
+    3 us at 0.01 kg): the default 10 us is accurate to a few % for M_min >= 0.1 kg; the M_min =
+    0.01 kg case of Fig. 5 runs at 2 us in ``evaluation_cases``.
+
+    ## Version History
+    * v0: initial version.
+    """
+
+    physics = PhysicsSettings(dt=1e-5, steps_per_control=1, contact_slop=0.0)
+    normal_axis = 0
+    camera = {"eye": (0.3, -0.5, 0.2), "target": (0.05, 0.0, 0.0), "up": (0.0, 0.0, 1.0)}
+
+    def _build_spaces(self):
+        self.model = SliderModel()
+        self.torque_limit = self.model.torque_limit
+        self.action_space = torque_action_space(1)
+        self.observation_space = spaces.Dict(
+            {
+                k: vector_box(1)
+                for k in (
+                    "position",
+                    "velocity",
+                    "acceleration",
+                    "force",
+                    "normal_force",
+                    "force_ref",
+                    "time",
+                )
+            }
+        )
+
+    def _build_scene(self, p):
+        q0 = p["x_e"] - self.model.tip_offset
+        self.robot = Robot(self.world, "slider", q0=[q0])
+        self.robot.reset_state([q0], [p["v0"]])
+        self.contact_link = 0  # the sphere face sits on the slider link (see slider_spec)
+        wall = Plane(np.array([p["x_e"], 0.0, 0.0]), np.array([-1.0, 0.0, 0.0]))
+        self.surface = build_surface(
+            self.world, wall, self.model.spec.extra["tip_radius"], ContactParameters(), size=0.2
+        )
+        self.world.client.changeDynamics(self.robot.body, 0, lateralFriction=0.0, restitution=0.0)
+
+    def _true_velocity(self):
+        return self._state[1].copy()
+
+    def _true_position(self):
+        return self.model.fk(self._state[0])
+
+    def _observe_raw(self) -> dict:
+        r = self._reading
+        f = lambda v: np.array([float(v)])
+        return {
+            "position": self._true_position().copy(),
+            "velocity": self._v_prev + self._nv,
+            "acceleration": self._acc + self._na,
+            "force": f(r.force[0]),
+            "normal_force": f(r.normal_force),
+            "force_ref": f(self.params["ff"]),
+            "time": f(self.world.time),
+        }
+
+    def controller_context(self) -> dict:
+        x_start = self.params["x_e"]  # the known start point (the tip starts at the wall)
+        return {
+            "robot": "slider",
+            "model": self.model,
+            "plant": SliderPlant(self.model.mass),
+            "dt": self.settings.control_dt,
+            "torque_limit": self.torque_limit,
+            "normal_axis": 0,
+            "impedance": {
+                "M_d": [10.0],
+                "B_d": [1.0],
+                "K_d": [0.0],
+                "ff": [self.params["ff"]],
+                "x_ref": [x_start],
+            },
+            "ff": self.params["ff"],
+            "velocity_noise": self.noise["velocity"],
+            "acceleration_noise": self.noise["acceleration"],
+            "telemetry": self.telemetry,
+        }
+
+
+class ArmImpactEnv(_ImpactEnv):
+    """Paper 003's realistic case: the planar CRS A465 tip hits a horizontal compliant surface.
+
+    ## Description
+    The thesis's planar A465 (joints 2, 3, 5; gravity along -y) holds its tool vertical
+    (phi = -pi/2) with the tip centre at (0.45, 0.15 + x_e) m, touching a horizontal surface
+    below it, and moves down at v0 at t = 0. The surface is the same unilateral spring-damper
+    as in ``Impact-v0`` along its normal +y. The arm's normal effective mass at the start pose is
+    (J H^-1 J^T)^-1_yy = 10.7 kg. The baselines decouple the task space [5]-[7] with the arm
+    model and impose the impedance (8) on (x, y, phi): the normal axis y follows the paper's
+    schedule, x and phi are held by a stiff impedance (M 1, B 100, K 2500).
+
+    ## Action Space
+    ``Box(-1, 1, (3,), float32)``: joint torques, times ``torque_scale`` x (250, 150, 40) N m
+    (default torque_scale 10: the impact study assumes the paper's ideal actuators; with 1 the
+    switching baselines saturate at impact).
+
+    ## Observation Space
+    ``Dict`` of float64 boxes: ``q`` (3,), ``dq`` (3,) joint state; ``position`` (3,) task pose
+    (x, y, phi); ``velocity`` (3,) task velocity J q' + noise; ``acceleration`` (3,) measured
+    task acceleration of the last period + noise; ``force`` (2,) contact force on the tip (world
+    x, y; F_y = +F_c when pressing); ``normal_force`` (1,) F_c >= 0; ``force_ref`` (1,) ff;
+    ``time`` (1,).
+
+    ## Rewards, Starting State, Episode End, Arguments
+    As ``Impact-v0`` (the wall position x_e shifts the surface height; ``torque_scale`` added).
+
+    ## Physics
+    | setting | value |
+    |---|---|
+    | physics step / control period | 1e-5 s / 1e-5 s |
+    | contact | global CFM = 1/B_e, ERP = K_e dt/B_e, slop 0, frictionless, 1 cm ball tip |
+    | gravity | -9.81 m/s^2 along y (compensated by the baselines' model) |
+    | joint damping | thesis values, applied by PyBullet and in the model |
+
+    ## Version History
+    * v0: initial version.
+    """
+
+    physics = PhysicsSettings(
+        dt=1e-5, steps_per_control=1, contact_slop=0.0, gravity=(0.0, -9.81, 0.0)
+    )
+    normal_axis = 1
+    start_xy = (0.45, 0.15)
+    hold = {"M_d": 1.0, "B_d": 100.0, "K_d": 2500.0}
+    camera = {"eye": (0.4, 0.1, 1.4), "target": (0.4, 0.2, 0.0), "up": (0.0, 1.0, 0.0)}
+
+    def __init__(self, *args, torque_scale: float = 10.0, **kwargs):
+        if not (np.isfinite(torque_scale) and torque_scale > 0):
+            raise ValueError(f"torque_scale must be positive, got {torque_scale!r}")
+        self.torque_scale = float(torque_scale)
+        super().__init__(*args, **kwargs)
+
+    def _build_spaces(self):
+        self.model = PlanarA465Model()
+        self.torque_limit = self.model.torque_limit * self.torque_scale
+        self.action_space = torque_action_space(3)
+        self.observation_space = spaces.Dict(
+            {
+                "q": vector_box(3),
+                "dq": vector_box(3),
+                "position": vector_box(3),
+                "velocity": vector_box(3),
+                "acceleration": vector_box(3),
+                "force": vector_box(2),
+                "normal_force": vector_box(1),
+                "force_ref": vector_box(1),
+                "time": vector_box(1),
+            }
+        )
+
+    def _start_pose(self, p):
+        return np.array([self.start_xy[0], self.start_xy[1] + p["x_e"], -np.pi / 2])
+
+    def _build_scene(self, p):
+        x0 = self._start_pose(p)
+        q0 = self.model.ik(x0)
+        dq0 = np.linalg.solve(self.model.jacobian(q0), [0.0, -p["v0"], 0.0])
+        self.robot = Robot(self.world, "a465_planar", q0=q0)
+        self.robot.reset_state(q0, dq0)
+        self.contact_link = self.robot.tip_link
+        surface = Plane(x0[:2].copy(), np.array([0.0, 1.0]))
+        self.surface = build_surface(
+            self.world, surface, self.model.spec.extra["tip_radius"], ContactParameters(), size=0.1
+        )
+
+    def _true_velocity(self):
+        q, dq = self._state
+        return self.model.jacobian(q) @ dq
+
+    def _true_position(self):
+        return self.model.fk(self._state[0])
+
+    def _observe_raw(self) -> dict:
+        r = self._reading
+        q, dq = self._state
+        f = lambda v: np.array([float(v)])
+        return {
+            "q": q.copy(),
+            "dq": dq.copy(),
+            "position": self.model.fk(q),
+            "velocity": self._v_prev + self._nv,
+            "acceleration": self._acc + self._na,
+            "force": np.asarray(r.force[:2], float).copy(),
+            "normal_force": f(r.normal_force),
+            "force_ref": f(self.params["ff"]),
+            "time": f(self.world.time),
+        }
+
+    def controller_context(self) -> dict:
+        x0 = self._start_pose(self.params)  # the known start pose
+        h = self.hold
+        return {
+            "robot": "a465_planar",
+            "model": self.model,
+            "plant": PlanarArmPlant(self.model),
+            "dt": self.settings.control_dt,
+            "torque_limit": self.torque_limit,
+            "normal_axis": 1,
+            "impedance": {
+                "M_d": [h["M_d"], 10.0, h["M_d"]],
+                "B_d": [h["B_d"], 1.0, h["B_d"]],
+                "K_d": [h["K_d"], 0.0, h["K_d"]],
+                "ff": [0.0, -self.params["ff"], 0.0],
+                "x_ref": list(x0),
+            },
+            "ff": self.params["ff"],
+            "velocity_noise": self.noise["velocity"],
+            "acceleration_noise": self.noise["acceleration"],
+            "telemetry": self.telemetry,
+        }
