@@ -251,7 +251,9 @@ class ImpactImpedancePolicy(Policy):
         if not self.stop.stopped:
             before = sw.switches
             sw.select(v, a)  # (37)
-            self.stop.update(v, sw.switches != before)
+            # with the M_min hold, stop only once a reduction phase has measured w [42]
+            if not g["stop_hold"] or np.isfinite(self.tracker.omega_hat):
+                self.stop.update(v, sw.switches != before)
         reducing = sw.M == sw.M_min and sw.M_min < sw.M_max
         B_reduction = self.tracker.damping(t, reducing, self._reducing)  # (42)-(50)
         self._reducing = reducing
@@ -336,17 +338,41 @@ class PlanarArmPlant:
         return m.inverse_dynamics(q, dq, qdd) - J.T @ F  # (7) in joint space
 
 
-def make_fixed(env, **gains):
-    return ImpactImpedancePolicy(env, "fixed", **gains)
+#: Named gain sets of the paper's figures (Figs. 5-8 of paper 003), each a baseline of the envs:
+#: name -> (schedule, readjust mode, gains).
+VARIANTS = {
+    "fixed": ("fixed", "minimal", {}),
+    "fixed_light": ("fixed", "minimal", {"M_d": 1.0}),
+    "mass_switching": ("mass_switching", "minimal", {}),
+    "mass_switching_no_stop": ("mass_switching", "minimal", {"stop_factor": 0.0}),
+    "mass_switching_hold_max": ("mass_switching", "minimal", {"stop_hold": 0.0}),
+    "mass_switching_readjust": ("mass_switching_readjust", "minimal", {}),
+    "mass_switching_readjust_literal": ("mass_switching_readjust", "literal", {}),
+    **{
+        f"switching_Mmin_{str(m).replace('.', 'p')}": ("mass_switching", "minimal", {"M_min": m})
+        for m in (10.0, 5.0, 0.1, 0.01)
+    },
+    **{
+        f"switching_Mmin10_Mmax_{int(m)}": (
+            "mass_switching",
+            "minimal",
+            {"M_min": 10.0, "M_max": m},
+        )
+        for m in (20.0, 50.0, 100.0, 1000.0)
+    },
+}
 
 
-def make_mass_switching(env, **gains):
-    return ImpactImpedancePolicy(env, "mass_switching", **gains)
+def _variant_factory(name: str):
+    schedule, mode, preset = VARIANTS[name]
+
+    def factory(env, **gains):
+        return ImpactImpedancePolicy(env, schedule, mode=mode, **{**preset, **gains})
+
+    factory.__name__ = f"make_{name}"
+    factory.__doc__ = f"Baseline {name!r}: schedule {schedule!r}, gains {preset}."
+    return factory
 
 
-def make_mass_switching_readjust(env, mode: str = "minimal", **gains):
-    return ImpactImpedancePolicy(env, "mass_switching_readjust", mode=mode, **gains)
-
-
-def make_mass_switching_readjust_literal(env, **gains):
-    return ImpactImpedancePolicy(env, "mass_switching_readjust", mode="literal", **gains)
+for _name in VARIANTS:
+    globals()[f"make_{_name}"] = _variant_factory(_name)

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 from gymnasium import spaces
 
-from ..controllers.impedance import PlanarArmPlant, SliderPlant
+from ..controllers.impedance import VARIANTS, PlanarArmPlant, SliderPlant
 from ..models.arms import PlanarA465Model, SliderModel
 from ..models.constraints import Plane
 from ..models.impact import Wall, impact_metrics, impedance_response
@@ -40,14 +40,7 @@ class _ImpactEnv(ContactEnv):
 
     max_penetration = 0.05
     reset_option_keys = OPTION_KEYS
-    baselines = {
-        "fixed": "contactgym.controllers.impedance:make_fixed",
-        "mass_switching": "contactgym.controllers.impedance:make_mass_switching",
-        "mass_switching_readjust": "contactgym.controllers.impedance:make_mass_switching_readjust",
-        "mass_switching_readjust_literal": (
-            "contactgym.controllers.impedance:make_mass_switching_readjust_literal"
-        ),
-    }
+    baselines = {name: f"contactgym.controllers.impedance:make_{name}" for name in VARIANTS}
     band_pct = 5.0
 
     def __init__(
@@ -533,3 +526,164 @@ class ArmImpactEnv(_ImpactEnv):
             "acceleration_noise": self.noise["acceleration"],
             "telemetry": self.telemetry,
         }
+
+
+# ------------------------------------------------------------------------ evaluation cases
+#: spec 003.5 "indicative values from our reconstruction" (exact model at 1 us; NOT the paper's)
+_RECON = {
+    "fig5: M_min=10": (430.0, float("inf")),
+    "fig5: M_min=5": (333.0, 94.0),
+    "fig5: M_min=1": (204.0, 19.0),
+    "fig5: M_min=0.1": (132.0, 5.9),
+    "fig5: M_min=0.01": (110.0, 4.2),
+    "fig6: M_max=10": (430.0, float("inf")),
+    "fig6: M_max=20": (423.0, 149.0),
+    "fig6: M_max=50": (418.0, 92.0),
+    "fig6: M_max=100": (417.0, 78.0),
+    "fig6: M_max=1000": (416.0, 105.0),
+    "fig7a: M_d=10": (430.0, float("inf")),
+    "fig7b: M_d=1": (239.0, float("inf")),
+    "fig7c: switching": (204.0, 19.0),
+    "fig7d: readjust literal": (204.0, 7.3),
+    "fig8: noise 0.01 m/s": (209.0, 70.0),
+    "fig8: noise 0.1 m/s": (219.0, 280.0),
+}
+
+
+def _case(scenario, baseline, env_id, env_kwargs, seeds, paper, options=None):
+    recon = _RECON.get(scenario)
+    case = {
+        "scenario": scenario,
+        "env_id": env_id,
+        "baseline": baseline,
+        "env_kwargs": env_kwargs,
+        "reset_options": options or {},
+        "seeds": seeds,
+        "paper": paper,
+    }
+    if recon is not None:
+        case["reconstruction"] = {"peak_force_N": recon[0], "settling_time_ms": recon[1]}
+    return case
+
+
+def evaluation_cases(quick: bool = False) -> list[dict]:
+    """Paper 003's Figs. 5-8 on Impact-v0, the 50 randomised walls, and ArmImpact-v0.
+
+    Full mode runs at the env defaults (dt = 1e-5 s) except where stated: Fig. 6 (M_d >= 10,
+    no high-gain force feedback) at dt = 5e-5 s over 1.5 s, the M_min = 0.01 case at 2e-6 s, the
+    randomised comparison at 5e-5 s. ``quick`` runs everything at 5e-5 s (M_min = 0.01 at 5e-6 s)
+    with short horizons and few seeds. ``paper`` holds the paper's qualitative claims;
+    ``reconstruction`` the spec's exact-model values (not from the paper).
+    """
+    imp, arm = "contactgym/Impact-v0", "contactgym/ArmImpact-v0"
+    fast = {"dt": 5e-5}
+
+    def kw(duration, physics=None, **extra):
+        d = {"duration": duration, **extra}
+        if quick:
+            d["physics"] = {"dt": 5e-6} if physics == {"dt": 2e-6} else dict(fast)
+            d["duration"] = min(duration, 0.05 if physics != "fig6" else 0.3)
+        elif physics is not None and physics != "fig6":
+            d["physics"] = physics
+        elif physics == "fig6":
+            d["physics"] = dict(fast)
+        return d
+
+    s1 = [0]
+    cases = []
+    fig5 = [
+        ("10", "switching_Mmin_10p0"),
+        ("5", "switching_Mmin_5p0"),
+        ("1", "mass_switching"),
+        ("0.1", "switching_Mmin_0p1"),
+        ("0.01", "switching_Mmin_0p01"),
+    ]
+    for m, bl in fig5:
+        phys = {"dt": 2e-6} if m == "0.01" else None
+        dur = 0.02 if m == "0.01" else 0.3
+        cases.append(
+            _case(
+                f"fig5: M_min={m}",
+                bl,
+                imp,
+                kw(dur, phys),
+                s1,
+                {
+                    "peak_force_N": "falls strictly as M_min goes 10 -> 5 -> 1 -> 0.1 -> 0.01",
+                    "settling_time_ms": "faster convergence with smaller M_min",
+                },
+            )
+        )
+    for m in ("10", "20", "50", "100", "1000"):
+        bl = "switching_Mmin_10p0" if m == "10" else f"switching_Mmin10_Mmax_{m}"
+        cases.append(
+            _case(
+                f"fig6: M_max={m}",
+                bl,
+                imp,
+                kw(1.5, "fig6"),
+                s1,
+                {"peak_force_N": "falls as M_max grows", "settling_time_ms": "slow at M_max=1000"},
+            )
+        )
+    fig7 = [
+        ("fig7a: M_d=10", "fixed"),
+        ("fig7b: M_d=1", "fixed_light"),
+        ("fig7c: switching", "mass_switching"),
+        ("fig7d: readjust literal", "mass_switching_readjust_literal"),
+        ("fig7d': readjust minimal (ours)", "mass_switching_readjust"),
+    ]
+    for sc, bl in fig7:
+        cases.append(
+            _case(
+                sc,
+                bl,
+                imp,
+                kw(0.3),
+                s1,
+                {"peak_force_N": "b < a; c drastically lower", "settling_time_ms": "d < c << a, b"},
+            )
+        )
+    for label, noise in (("0.01 m/s", True), ("0.1 m/s", {"velocity": 0.1})):
+        for bl, tag in (("mass_switching_no_stop", ""), ("mass_switching", " + stop rule")):
+            cases.append(
+                _case(
+                    f"fig8: noise {label}{tag}",
+                    bl,
+                    imp,
+                    kw(0.3, None, noise=noise),
+                    [0, 1, 2][: 1 if quick else 3],
+                    {
+                        "peak_force_N": "noise raises the peaks",
+                        "settling_time_ms": "noise delays settling; stopping the switching helps",
+                    },
+                )
+            )
+    seeds = list(range(3 if quick else 50))
+    for bl in ("fixed", "mass_switching"):
+        cases.append(
+            _case(
+                f"randomized: {bl}",
+                bl,
+                imp,
+                {"duration": 0.05 if quick else 0.3, "physics": dict(fast)},
+                seeds,
+                {"peak_force_N": "mass_switching never peaks higher than fixed"},
+                options={"randomize": True},
+            )
+        )
+    for bl in ("fixed", "mass_switching", "mass_switching_readjust"):
+        cases.append(
+            _case(
+                f"arm: {bl}",
+                bl,
+                arm,
+                kw(0.1),
+                s1,
+                {
+                    "peak_force_N": "same ordering as Impact-v0",
+                    "settling_time_ms": "same ordering as Impact-v0",
+                },
+            )
+        )
+    return cases

@@ -1,0 +1,312 @@
+"""Impact-v0 / ArmImpact-v0 (paper 003): exact model, oracle checks, switching law, env contract."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import contactgym
+from contactgym.controllers.impedance import (
+    DampingReadjust,
+    ImpedanceLoop,
+    MassSwitching,
+    StopSwitching,
+    held_damping_factor,
+    make_fixed,
+    make_mass_switching,
+)
+from contactgym.envs.impact import ArmImpactEnv, ImpactEnv, evaluation_cases
+from contactgym.models.impact import (
+    Wall,
+    coefficient_of_restitution,
+    impact_metrics,
+    impedance_response,
+)
+from contactgym.reports.impact import exact_sampled_run
+
+IMPACT, ARM = "contactgym/Impact-v0", "contactgym/ArmImpact-v0"
+
+
+def run(env, baseline="fixed", seed=0, options=None, **gains):
+    obs, _ = env.reset(seed=seed, options=options)
+    policy = contactgym.make_baseline(env, baseline, **gains)
+    policy.reset(seed=seed)
+    actions = []
+    while True:
+        a = policy(obs)
+        actions.append(a)
+        obs, _, terminated, truncated, info = env.step(a)
+        if terminated or truncated:
+            return info["episode_metrics"], env.unwrapped.episode_log, np.array(actions)
+
+
+# ------------------------------------------------------------------------- exact model
+def test_exact_model_matches_closed_form_damped_oscillator():
+    """No controller (ff = 0, B_d = 0): x = v0/wd e^{-s t} sin(wd t) until the force is zero."""
+    K, B, m, v0 = 1e6, 10.0, 10.0, 0.1
+    r = impedance_response(M_d=m, B_d=0.0, ff=0.0, wall=Wall(K, B), v0=v0, duration=0.012)
+    s, wd = B / (2 * m), np.sqrt(K / m - (B / (2 * m)) ** 2)
+    t = r["t"]
+    x = v0 / wd * np.exp(-s * t) * np.sin(wd * t)
+    v = v0 * np.exp(-s * t) * (np.cos(wd * t) - s / wd * np.sin(wd * t))
+    f = K * x + B * v
+    inside = np.cumprod(f > 0).astype(bool)  # the first contact phase
+    np.testing.assert_allclose(r["force"][inside], f[inside], rtol=1e-9, atol=1e-9)
+    # the notes' values (spec/pybullet_notes.md): 315.45 N, 9.925 ms, COR 0.99505
+    m_ = impact_metrics(t, r["force"], r["in_contact"], 100.0)
+    assert m_["peak_force_N"] == pytest.approx(315.45, abs=0.01)
+    assert m_["contact_duration_ms"] == pytest.approx(9.925, abs=0.002)
+    assert coefficient_of_restitution(r["v"], r["in_contact"]) == pytest.approx(0.99505, abs=1e-5)
+
+
+def test_wall_is_unilateral():
+    w = Wall(1e6, 10.0, 0.0)
+    assert w.force(-1e-6, 1.0) == 0.0  # not touching
+    assert w.force(1e-6, -1.0) == 0.0  # touching but pulling: no force
+    assert w.force(1e-4, 0.0) == pytest.approx(100.0)
+
+
+# ------------------------------------------------------------------------- oracle: PyBullet
+def test_fixed_impact_matches_exact_model_at_default_settings():
+    env = gym.make(IMPACT, duration=0.015)
+    m, log, _ = run(env, "fixed")
+    assert abs(m["peak_err_vs_exact_pct"]) < 1.0
+    assert abs(m["duration_err_vs_exact_pct"]) < 2.0
+    ref = impedance_response(10.0, 1.0, 0.0, 100.0, Wall(), 0.1, 0.015, 1e-6)
+    cor_env = coefficient_of_restitution(log["velocity"], log["in_contact"])
+    cor_ref = coefficient_of_restitution(ref["v"], ref["in_contact"])
+    # ring-down: measured COR 0.9916 vs 0.9927 exact (damping ratio 0.0027 vs 0.0023: Bullet's
+    # implicit damper adds ~15 % at dt = 1e-5); bound it at 0.2 %
+    assert abs(cor_env - cor_ref) < 2e-3
+    env.close()
+
+
+def test_reported_contact_force_is_the_force_the_robot_feels():
+    """Newton on the slider: m (v_{k+1} - v_k)/dt = u_k - F_c,k+1 with the sensor's F_c."""
+    env = ImpactEnv(duration=0.004)
+    m, log, actions = run(env, "fixed")
+    dt, mass = env.settings.control_dt, env.model.mass
+    u = actions[:, 0].astype(float) * env.torque_limit[0]
+    felt = u - mass * np.diff(log["velocity"]) / dt
+    fc = log["force"][1:]
+    assert fc.max() > 100
+    np.testing.assert_allclose(felt, fc, rtol=1e-6, atol=1e-6 * fc.max())
+    env.close()
+
+
+def test_switching_env_matches_exact_sampled_loop():
+    """The same policy on PyBullet and on the exact plant, both sampled at 10 us."""
+    env = gym.make(IMPACT, duration=0.03)
+    m, _, _ = run(env, "mass_switching")
+    ref = exact_sampled_run(make_mass_switching, duration=0.03, T=1e-5)
+    ex = impact_metrics(ref["t"], ref["force"], ref["in_contact"], 100.0)
+    assert m["peak_force_N"] == pytest.approx(ex["peak_force_N"], rel=0.01)
+    assert m["settling_time_ms"] == pytest.approx(ex["settling_time_ms"], rel=0.05)
+    assert m["contact_losses"] == 0 and m["switches"] > 0
+    env.close()
+
+
+def test_arm_decoupling_reproduces_the_1dof_impact():
+    env = gym.make(ARM, duration=0.015)
+    m, _, actions = run(env, "fixed")
+    assert abs(m["peak_err_vs_exact_pct"]) < 1.0
+    assert abs(m["duration_err_vs_exact_pct"]) < 2.0
+    assert np.max(np.abs(actions)) < 1.0  # no torque saturation at the default torque_scale
+    env.close()
+
+
+# ------------------------------------------------------------------------- switching law
+def test_switching_law_selects_M_min_exactly_when_v_a_negative():
+    law = MassSwitching(1.0, 10.0)
+    values = [-2.0, -1e-12, 0.0, 1e-12, 3.0]
+    for v in values:
+        for a in values:
+            before = law.M
+            M = law.select(v, a)
+            if v * a < 0:
+                assert M == 1.0
+            elif v * a > 0:
+                assert M == 10.0
+            else:
+                assert M == before  # hold (37)
+
+
+def test_policy_applies_the_switching_law_to_the_measured_signals():
+    env = ImpactEnv(duration=0.01)
+    obs, _ = env.reset(seed=0)
+    policy = contactgym.make_baseline(env, "mass_switching")
+    policy.reset(seed=0)
+    rng = np.random.default_rng(1)
+    for _ in range(50):
+        o = dict(obs)
+        o["velocity"] = np.array([rng.normal()])
+        o["acceleration"] = np.array([rng.normal()])
+        policy(o)
+        expected = 1.0 if o["velocity"][0] * o["acceleration"][0] < 0 else 10.0
+        assert env.telemetry["M_d"] == expected
+    env.close()
+
+
+def test_readjust_literal_and_minimal_updates():
+    for mode in ("literal", "minimal"):
+        r = DampingReadjust(1.0, 1.0, mode, margin=1.0, max_updates=1)
+        assert r.damping(0.0, True, False) == 1.0  # first reduction phase: nominal
+        assert r.damping(0.001, False, True) == 1.0  # rising phase: nominal, w measured
+        w = np.pi / (2 * 0.001)
+        assert r.omega_hat == pytest.approx(w)
+        expected = 1.0 + 4 * w**2 if mode == "literal" else np.sqrt(1.0 + 4 * w**2)
+        assert r.damping(0.005, True, False) == pytest.approx(expected)  # next reduction phase
+
+
+def test_stop_switching_rule():
+    s = StopSwitching(velocity_noise=0.01, factor=3.0)
+    assert not s.update(0.1, True)  # first switch: no complete phase yet
+    assert not s.update(0.05, False)
+    assert not s.update(0.02, True)  # phase max 0.1 >= 0.03
+    assert not s.update(0.02, False)
+    assert s.update(0.01, True)  # phase max 0.02 < 0.03: stop
+    assert not StopSwitching(0.0).update(0.0, True)  # no noise: never stops
+
+
+def test_held_damping_discretisation_is_exact_for_K_d_zero():
+    M, B, T, ff, v = 1.0, 4e6, 1e-5, 100.0, 0.05
+    loop = ImpedanceLoop(M, B, 0.0, ff, dt=T)
+    a = loop.accel(0.0, v, 0.0)[0]
+    v_inf = ff / B
+    v_T = v_inf + (v - v_inf) * np.exp(-B * T / M)
+    assert a * T == pytest.approx(v_T - v, rel=1e-12)
+    assert held_damping_factor(0.0) == 1.0
+
+
+def test_act_impedance_matches_schedule_and_drives_the_loop():
+    env = ImpactEnv(duration=0.01)
+    obs, _ = env.reset(seed=0)
+    policy = contactgym.make_baseline(env, "fixed")
+    policy.reset(seed=0)
+    np.testing.assert_array_equal(policy(obs), policy.act_impedance(obs, 10.0, 1.0))
+    assert not np.array_equal(policy(obs), policy.act_impedance(obs, 1.0, 1.0))
+    env.close()
+
+
+# ------------------------------------------------------------------------- env contract
+@pytest.mark.parametrize("cls", [ImpactEnv, ArmImpactEnv])
+def test_check_env(cls):
+    env = cls(duration=0.002)
+    check_env(env, skip_render_check=True)
+    env.close()
+
+
+@pytest.mark.parametrize("env_id", [IMPACT, ARM])
+def test_check_env_via_make(env_id):
+    env = gym.make(env_id, duration=0.002)
+    check_env(env.unwrapped, skip_render_check=True)
+    env.close()
+
+
+@pytest.mark.parametrize("env_id", [IMPACT, ARM])
+def test_seeded_runs_repeat_bitwise(env_id):
+    logs = []
+    for _ in range(2):
+        env = gym.make(env_id, duration=0.004, noise=True)
+        m, log, actions = run(env, "mass_switching", seed=7, options={"randomize": True})
+        logs.append((log, actions, m))
+        env.close()
+    (l1, a1, m1), (l2, a2, m2) = logs
+    np.testing.assert_array_equal(a1, a2)
+    for k in l1:
+        np.testing.assert_array_equal(l1[k], l2[k])
+    assert m1["K_e"] == m2["K_e"]
+
+
+def test_randomize_ranges_and_explicit_options():
+    env = ImpactEnv(duration=0.001)
+    for seed in range(5):
+        env.reset(seed=seed, options={"randomize": True})
+        p = env.params
+        assert 1e4 <= p["K_e"] <= 1e6 and 1.0 <= p["B_e"] <= 100.0
+        assert 0.05 <= p["v0"] <= 0.2 and abs(p["x_e"]) <= 0.01
+    env.reset(seed=0, options={"randomize": True, "K_e": 5e5})
+    assert env.params["K_e"] == 5e5
+    env.reset(seed=0, options={"K_e": 2e5, "B_e": 20.0, "v0": 0.15, "x_e": 0.005})
+    assert env.params == {"K_e": 2e5, "B_e": 20.0, "v0": 0.15, "x_e": 0.005, "ff": 100.0}
+    # the per-episode contact parameters reach the physics
+    assert env.world.settings.global_cfm == pytest.approx(1 / 20.0)
+    assert env.world.settings.contact_erp == pytest.approx(2e5 * env.world.dt / 20.0)
+    env.close()
+
+
+@pytest.mark.parametrize(
+    "options",
+    [
+        {"stiffness": 1e6},
+        {"K_e": -1.0},
+        {"K_e": float("nan")},
+        {"B_e": 0.0},
+        {"v0": "fast"},
+        {"v0": 0.0},
+        {"randomize": 1},
+        {"x_e": 1.0},
+        "K_e=1e6",
+    ],
+)
+def test_malformed_options_raise(options):
+    env = ImpactEnv(duration=0.001)
+    with pytest.raises(ValueError):
+        env.reset(seed=0, options=options)
+    env.close()
+
+
+def test_malformed_constructor_arguments_raise():
+    with pytest.raises(ValueError):
+        ImpactEnv(noise={"velocty": 0.1})
+    with pytest.raises(ValueError):
+        ImpactEnv(noise={"velocity": -1.0})
+    with pytest.raises(ValueError):
+        ImpactEnv(duration=0.0)
+    with pytest.raises(ValueError):
+        ArmImpactEnv(torque_scale=0.0)
+    env = ImpactEnv(duration=0.001)
+    env.reset(seed=0)
+    with pytest.raises(ValueError):
+        env.step(np.array([np.nan], np.float32))
+    with pytest.raises(ValueError):
+        contactgym.make_baseline(env, "fixed", M_d=-1.0)
+    env.close()
+
+
+def test_noise_is_bounded_and_uniform():
+    env = ImpactEnv(duration=0.01, noise=True)
+    m, log, _ = run(env, "fixed", seed=3)
+    dv = log["velocity_measured"] - log["velocity"]
+    da = log["acceleration_measured"] - log["acceleration"]
+    assert np.max(np.abs(dv)) <= 0.01 and np.max(np.abs(da)) <= 10.0
+    assert np.std(dv) == pytest.approx(0.01 / np.sqrt(3), rel=0.1)
+    env.close()
+
+
+def test_evaluation_cases_contract():
+    cases = evaluation_cases(quick=True)
+    names = contactgym.list_baselines(IMPACT)
+    for c in cases:
+        assert set(c) >= {"scenario", "baseline", "env_kwargs", "reset_options", "seeds", "paper"}
+        assert c["baseline"] in names
+        gym.make(c["env_id"], **c["env_kwargs"]).close()
+    assert (
+        len(
+            [c for c in evaluation_cases() if c["scenario"].startswith("randomized: fixed")][0][
+                "seeds"
+            ]
+        )
+        == 50
+    )
+
+
+def test_make_fixed_is_the_paper_default():
+    env = ImpactEnv(duration=0.001)
+    env.reset(seed=0)
+    p = make_fixed(env)
+    assert (p.gains["M_d"], p.gains["B_d"], p.gains["K_d"]) == (10.0, 1.0, 0.0)
+    assert set(p.gain_ranges) >= {"M_min", "M_max", "B_d", "K_d"}
+    env.close()
