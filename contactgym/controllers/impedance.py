@@ -239,7 +239,8 @@ class ImpactImpedancePolicy(Policy):
         )
         self.stop = StopSwitching(context.get("velocity_noise", 0.0), g["stop_factor"])
         self._reducing = False
-        self._steps = 0
+        self._external_M = None
+        self._external_switches = 0
 
     # ------------------------------------------------------------------ schedule
     def _normal_impedance(self, v: float, a: float, t: float) -> tuple[float, float]:
@@ -280,6 +281,9 @@ class ImpactImpedancePolicy(Policy):
         x, v, _, F = self.plant.task_state(obs)
         n = self.axis
         Md, Bd, Kd = self.loop.M_d.copy(), self.loop.B_d.copy(), self.loop.K_d.copy()
+        if self._external_M is not None and float(M_d) != self._external_M:
+            self._external_switches += 1
+        self._external_M = float(M_d)
         Md[n], Bd[n] = float(M_d), float(B_d)
         if K_d is not None:
             Kd[n] = float(K_d)
@@ -291,14 +295,14 @@ class ImpactImpedancePolicy(Policy):
         if self.telemetry is not None:
             self.telemetry["M_d"] = float(M_d[self.axis])
             self.telemetry["B_d"] = float(B_d[self.axis])
-            self.telemetry["switches"] = self.switching.switches if self.switching else 0
+            self.telemetry["switches"] = self.switches
             self.telemetry["stopped"] = bool(self.stop.stopped)
-        self._steps += 1
         return torque_to_action(tau, self.torque_limit)
 
     @property
     def switches(self) -> int:
-        return self.switching.switches if self.switching else 0
+        """Mass changes of the schedule plus those commanded through act_impedance."""
+        return (self.switching.switches if self.switching else 0) + self._external_switches
 
 
 class SliderPlant:

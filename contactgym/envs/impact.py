@@ -308,12 +308,22 @@ class ImpactEnv(_ImpactEnv):
     | restitution, friction | 0 |
     | contact sensor | sum of getContactPoints normal forces on the slider's sphere face |
 
-    Accuracy (measured, ``fixed`` baseline against the exact model at the defaults): peak force
-    +0.04 %, first-contact duration -0.1 %, coefficient of restitution 0.9927 vs 0.9927 exact.
-    At dt = 1e-4 the fixed-impedance peak is +0.36 %, but the switching baselines with M_min <= 1
-    kg need a control period well below 1/omega = sqrt(M_min/K_e) (1 ms at 10 kg, 32 us at 1 kg,
-    3 us at 0.01 kg): the default 10 us is accurate to a few % for M_min >= 0.1 kg; the M_min =
-    0.01 kg case of Fig. 5 runs at 2 us in ``evaluation_cases``.
+    The control period is ``dt * steps_per_control`` (``physics={"dt": ..., "steps_per_control":
+    ...}``). What the default (10 us / 10 us) buys, measured against the exact model:
+
+    | check | dt = 1e-5 (default) | dt = 5e-5 | dt = 1e-4 |
+    |---|---|---|---|
+    | ``fixed`` first-impact peak | +0.04 % | +0.18 % | +0.36 % |
+    | ``fixed`` first-contact duration | -0.08 % | -0.17 % | -0.59 % |
+    | ``mass_switching`` (1 <-> 10 kg) peak / settling | 204.7 N / 18.9 ms | 207.9 / 18.4 | - |
+    | ``switching_Mmin_0p1`` peak | 133.1 N | 136.5 N | - |
+    | ``fixed_light`` (M_d = 1 kg) peak over 0.3 s | ~240 N | 352 N (sampled-loop pumping) | - |
+
+    (exact continuous loop: 430.4 N, 11.87 ms; 204 N / 19 ms; 132 N; 239 N.) The ring-down is
+    slightly over-damped: coefficient of restitution 0.9916 vs 0.9927 exact (damping ratio
+    0.0027 vs 0.0023; Bullet's implicit contact damper). The sampled impedance loop needs a
+    period well below sqrt(M_min/K_e) (32 us at 1 kg, 3 us at 0.01 kg): the M_min = 0.01 kg case
+    of Fig. 5 runs at 2 us in ``evaluation_cases``.
 
     ## Version History
     * v0: initial version.
@@ -684,6 +694,16 @@ def evaluation_cases(quick: bool = False) -> list[dict]:
                     "peak_force_N": "same ordering as Impact-v0",
                     "settling_time_ms": "same ordering as Impact-v0",
                 },
+            )
+        )
+        cases.append(
+            _case(
+                f"arm A465 torque limits: {bl}",
+                bl,
+                arm,
+                kw(0.1, None, torque_scale=1.0),
+                s1,
+                {"peak_force_N": "same ordering (actuators saturate at impact)"},
             )
         )
     return cases

@@ -3,6 +3,8 @@ linear model (the same policy code driving the exact plant instead of PyBullet).
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 
 from ..controllers.impedance import SliderPlant
@@ -192,7 +194,8 @@ _GROUPS = {
     "fig6": "Fig. 6: M_min = 10, M_max swept",
     "fig7": "Fig. 7: large mass, small mass, switching, switching + readjust",
     "fig8": "Fig. 8: switching 1 <-> 10 kg with measurement noise",
-    "arm": "ArmImpact-v0: planar A465 on a horizontal surface",
+    "arm": "ArmImpact-v0: planar A465 on a horizontal surface (torque_scale 10)",
+    "arm A465 torque limits": "ArmImpact-v0 with the A465's torque limits (torque_scale 1)",
 }
 
 
@@ -209,7 +212,7 @@ def plot(runs, out_dir) -> list[str]:
     os.makedirs(out_dir, exist_ok=True)
     paths = []
     for key, title in _GROUPS.items():
-        group = [r for r in runs if r[0]["scenario"].split(":")[0].rstrip("abcd'") == key]
+        group = [r for r in runs if re.match(rf"{key}[a-d']*:", r[0]["scenario"])]
         if not group:
             continue
         fig, axes = plt.subplots(2, 1, figsize=(8, 7), sharex=False)
@@ -230,7 +233,7 @@ def plot(runs, out_dir) -> list[str]:
         axes[0].legend(fontsize=7)
         axes[1].set(xlabel="penetration x - x_e (m)", ylabel="velocity (m/s)", title="phase plane")
         fig.tight_layout()
-        path = os.path.join(out_dir, f"impact_{key}.png")
+        path = os.path.join(out_dir, f"impact_{key.replace(' ', '_')}.png")
         fig.savefig(path, dpi=110)
         plt.close(fig)
         paths.append(path)
@@ -278,6 +281,12 @@ def main(argv=None) -> None:
         keys = tuple(a.only.split(","))
         cases = [c for c in cases if c["scenario"].startswith(keys)]
     runs = run_cases(cases)
+    import os
+    import pickle
+
+    os.makedirs(a.out, exist_ok=True)
+    with open(os.path.join(a.out, "runs.pkl"), "wb") as fh:  # re-plot with plot(pickle.load())
+        pickle.dump(runs, fh)
     print(summary_table(runs))
     cmp = randomized_comparison(runs)
     if cmp:
