@@ -579,9 +579,11 @@ def _case(scenario, baseline, env_id, env_kwargs, seeds, paper, options=None):
 def evaluation_cases(quick: bool = False) -> list[dict]:
     """Paper 003's Figs. 5-8 on Impact-v0, the 50 randomised walls, and ArmImpact-v0.
 
-    Full mode runs at the env defaults (dt = 1e-5 s) except where stated: Fig. 6 (M_d >= 10,
-    no high-gain force feedback) at dt = 5e-5 s over 1.5 s, the M_min = 0.01 case at 2e-6 s, the
-    randomised comparison at 5e-5 s. ``quick`` runs everything at 5e-5 s (M_min = 0.01 at 5e-6 s)
+    Full mode runs at the env defaults (dt = 1e-5 s) except where stated: the M_min = 0.01 kg
+    (Fig. 5) and M_max = 1000 kg (Fig. 6) cases at 2e-6 s (their sampled loops need it: at 1e-5
+    the M_max = 1000 peak is 417.3 N instead of the exact 415.6 N), the randomised comparison at
+    5e-5 s. Fig. 6 runs 0.3 s (0.2 s at M_max = 1000), not the spec's 1.5 s: every case that
+    settles does so within 0.15 s. ``quick`` runs everything at 5e-5 s (M_min = 0.01 at 5e-6 s)
     with short horizons and few seeds. ``paper`` holds the paper's qualitative claims;
     ``reconstruction`` the spec's exact-model values (not from the paper).
     """
@@ -590,13 +592,13 @@ def evaluation_cases(quick: bool = False) -> list[dict]:
 
     def kw(duration, physics=None, **extra):
         d = {"duration": duration, **extra}
-        if quick:
+        if quick:  # everything at 50 us (5 us where the full run needs 2 us), short horizons
             d["physics"] = {"dt": 5e-6} if physics == {"dt": 2e-6} else dict(fast)
-            d["duration"] = min(duration, 0.05 if physics != "fig6" else 0.3)
-        elif physics is not None and physics != "fig6":
+            d["duration"] = min(duration, 0.3 if extra.pop("long", False) else 0.05)
+            d.pop("long", None)
+        elif physics is not None:
             d["physics"] = physics
-        elif physics == "fig6":
-            d["physics"] = dict(fast)
+        d.pop("long", None)
         return d
 
     s1 = [0]
@@ -626,12 +628,14 @@ def evaluation_cases(quick: bool = False) -> list[dict]:
         )
     for m in ("10", "20", "50", "100", "1000"):
         bl = "switching_Mmin_10p0" if m == "10" else f"switching_Mmin10_Mmax_{m}"
+        # u ~ -F at M_max = 1000: the sampled loop needs a short period (quick: 50 us anyway)
+        phys = {"dt": 2e-6} if m == "1000" and not quick else None
         cases.append(
             _case(
                 f"fig6: M_max={m}",
                 bl,
                 imp,
-                kw(1.5, "fig6"),
+                kw(0.2 if m == "1000" else 0.3, phys, long=True),
                 s1,
                 {"peak_force_N": "falls as M_max grows", "settling_time_ms": "slow at M_max=1000"},
             )
