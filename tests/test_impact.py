@@ -310,3 +310,27 @@ def test_make_fixed_is_the_paper_default():
     assert (p.gains["M_d"], p.gains["B_d"], p.gains["K_d"]) == (10.0, 1.0, 0.0)
     assert set(p.gain_ranges) >= {"M_min", "M_max", "B_d", "K_d"}
     env.close()
+
+
+def test_short_reproduction_of_the_fig5_and_fig7_orderings():
+    """Short version of evaluation_cases (50 us step, 40 ms): the paper's orderings hold."""
+    kw = {"duration": 0.04, "physics": {"dt": 5e-5}}
+    res = {}
+    for bl in (
+        "switching_Mmin_10p0",
+        "switching_Mmin_5p0",
+        "mass_switching",
+        "switching_Mmin_0p1",
+        "fixed_light",
+        "mass_switching_readjust_literal",
+    ):
+        env = gym.make(IMPACT, **kw)
+        res[bl], _, _ = run(env, bl)
+        env.close()
+    peaks = [res[b]["peak_force_N"] for b in list(res)[:4]]
+    assert all(a > b for a, b in zip(peaks, peaks[1:], strict=False))  # Fig. 5
+    sw, lit = res["mass_switching"], res["mass_switching_readjust_literal"]
+    assert sw["peak_force_N"] < res["fixed_light"]["peak_force_N"]  # Fig. 7 c < b < a
+    assert res["fixed_light"]["peak_force_N"] < res["switching_Mmin_10p0"]["peak_force_N"]
+    assert sw["contact_losses"] == 0 and res["fixed_light"]["contact_losses"] > 0
+    assert lit["settling_time_ms"] < sw["settling_time_ms"] < 25.0  # Fig. 7 d < c
