@@ -49,10 +49,11 @@ def env_module(env_id: str):
 
 
 def cases_for(env_id: str, quick: bool) -> list[dict]:
+    """The env module's cases; a module holding several envs tags each case with "env_id"."""
     module = env_module(env_id)
     if not hasattr(module, "evaluation_cases"):
         return []
-    return list(module.evaluation_cases(quick=quick))
+    return [c for c in module.evaluation_cases(quick=quick) if c.get("env_id", env_id) == env_id]
 
 
 def run_episode(env_id: str, case: dict, seed: int):

@@ -184,7 +184,7 @@ def test_reported_force_is_the_force_the_pads_feel():
     env = CooperativeGraspEnv(schedule="circle", force_noise=0.0)
     env.reset(seed=0, options={"start_noise": 0.0})
     u = env.unwrapped
-    arms = u.fast
+    arms = u.models
     f_cmd = 12.0
     for _ in range(150):
         q = u._q_true

@@ -202,8 +202,7 @@ def test_world_owns_its_client_and_save_restore():
     w1.close()
     w1.close()  # idempotent
     assert w1.closed
-    # the global client was never used
-    assert not pybullet.isConnected(0) or pybullet.getNumBodies(physicsClientId=0) == 0
+    assert not pybullet.isConnected(w1.cid) and pybullet.isConnected(w2.cid)
     w2.close()
 
 
