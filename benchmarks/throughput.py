@@ -34,14 +34,14 @@ def _rss_mb() -> float:
 
 
 def _run(env, steps: int, act) -> float:
-    """Wall seconds for ``steps`` env steps (resetting at episode ends, resets not timed)."""
+    """Wall seconds for ``steps`` control steps, the action's computation included (resetting at
+    episode ends; resets are not timed)."""
     obs, _ = env.reset(seed=0)
     total = 0.0
     done = 0
     while done < steps:
-        a = act(obs)
         t0 = time.perf_counter()
-        obs, _, term, trunc, _ = env.step(a)
+        obs, _, term, trunc, _ = env.step(act(obs))
         total += time.perf_counter() - t0
         done += 1
         if term or trunc:
