@@ -46,15 +46,20 @@ ZOO_KEYS = (
 )
 
 
-def load_hyperparams(algo: str, env_id: str) -> dict:
+def parse_dict_call(text: str) -> dict:
+    """rl-zoo3 writes keyword dicts as "dict(a=1, b=[2])"; parse that without eval."""
+    expr = ast.parse(text, mode="eval").body
+    if not (isinstance(expr, ast.Call) and getattr(expr.func, "id", "") == "dict"):
+        raise ValueError(f"expected dict(...), got {text!r}")
+    return {kw.arg: ast.literal_eval(kw.value) for kw in expr.keywords}
+
+
+def load_hyperparams(algo: str, env_id: str, overrides: dict | None = None) -> dict:
+    """The file's entry for ``env_id`` (or ``default``), updated with ``overrides``."""
     table = yaml.safe_load((HYPERPARAMS / f"{algo}.yml").read_text()) or {}
-    params = dict(table.get(env_id) or table.get("default") or {})
-    if "policy_kwargs" in params and isinstance(params["policy_kwargs"], str):
-        # rl-zoo3 writes policy_kwargs as "dict(...)"; parse it without eval
-        expr = ast.parse(params["policy_kwargs"], mode="eval").body
-        if not (isinstance(expr, ast.Call) and getattr(expr.func, "id", "") == "dict"):
-            raise ValueError("policy_kwargs must be written as dict(...)")
-        params["policy_kwargs"] = {kw.arg: ast.literal_eval(kw.value) for kw in expr.keywords}
+    params = {**dict(table.get(env_id) or table.get("default") or {}), **(overrides or {})}
+    if isinstance(params.get("policy_kwargs"), str):
+        params["policy_kwargs"] = parse_dict_call(params["policy_kwargs"])
     return params
 
 
@@ -157,7 +162,11 @@ def parse_args(argv):
         "--compare",
         nargs="*",
         default=None,
-        help="analytic baselines to score on the same seeds (default: all)",
+        help="analytic baselines to score on the same seeds (default: the driven baseline, "
+        "fixed and mass_switching with the impedance wrapper, else the env's first baseline)",
+    )
+    p.add_argument(
+        "--hyperparams", default="{}", help="JSON dict overriding the hyperparameter file's entry"
     )
     p.add_argument("--tensorboard", action="store_true", help="write TensorBoard logs")
     p.add_argument("--no-progress", action="store_true")
@@ -167,8 +176,9 @@ def parse_args(argv):
     try:
         args.reset_options = json.loads(args.reset_options)
         args.env_kwargs = json.loads(args.env_kwargs)
+        args.hyperparams = json.loads(args.hyperparams)
     except json.JSONDecodeError as e:
-        p.error(f"--reset-options/--env-kwargs must be JSON: {e}")
+        p.error(f"--reset-options/--env-kwargs/--hyperparams must be JSON: {e}")
     if args.timesteps is not None and args.timesteps < 1:
         p.error("--timesteps must be >= 1")
     return args
@@ -178,11 +188,11 @@ def main(argv=None) -> int:
     args = parse_args(argv)
     import stable_baselines3 as sb3
     from stable_baselines3.common.callbacks import CheckpointCallback
-    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    params = load_hyperparams(args.algo, args.env)
+    params = load_hyperparams(args.algo, args.env, args.hyperparams)
     timesteps = args.timesteps or int(params.get("n_timesteps", 10_000))
     policy = params.get("policy", "MultiInputPolicy")
     n_envs = int(params.get("n_envs", 1))
@@ -210,6 +220,13 @@ def main(argv=None) -> int:
     )
     algo_kwargs.pop("vec_env", None)
     vec.seed(args.seed)
+    normalize = params.get("normalize", False)
+    if normalize:
+        # rl-zoo3: true, or "dict(norm_obs=..., norm_reward=...)"
+        kwargs = {"norm_obs": True, "norm_reward": False}
+        if isinstance(normalize, str):
+            kwargs = parse_dict_call(normalize)
+        vec = VecNormalize(vec, **kwargs)
     cls = {"ppo": sb3.PPO, "sac": sb3.SAC, "dqn": sb3.DQN}[args.algo]
     model = cls(
         policy,
@@ -232,6 +249,14 @@ def main(argv=None) -> int:
     )
     train_s = time.perf_counter() - start
     model.save(out / "model")
+
+    def obs_filter(obs):
+        return obs
+
+    if normalize:
+        vec.save(str(out / "vecnormalize.pkl"))
+        vec.training = False
+        obs_filter = vec.normalize_obs
     vec.close()
 
     # final evaluation: the agent and the analytic baselines on the same seeds and options
@@ -244,10 +269,16 @@ def main(argv=None) -> int:
         baseline,
     )
     agent = [
-        episode_metrics(env, lambda o: model.predict(o, deterministic=True)[0], s) for s in seeds
+        episode_metrics(env, lambda o: model.predict(obs_filter(o), deterministic=True)[0], s)
+        for s in seeds
     ]
     env.close()
-    compare = contactgym.list_baselines(args.env) if args.compare is None else args.compare
+    if args.compare is not None:
+        compare = args.compare
+    elif wrapper == "impedance":
+        compare = ["fixed", "mass_switching"]
+    else:
+        compare = [baseline or contactgym.list_baselines(args.env)[0]]
     analytic = {}
     for name in compare:
         base_env = gym.make(args.env, **args.env_kwargs)

@@ -46,7 +46,9 @@ def test_gain_schedule_rejects_bad_configuration():
     with pytest.raises(ValueError, match="admissible"):
         GainSchedule(ToyPushEnv(), "push", ranges={"force": (1.0, 1e4)})
     with pytest.raises(ValueError, match="log_scale"):
-        GainSchedule(ToyPushEnv(), "push", ranges={"force": (0.0, 10.0)})
+        GainSchedule(ToyPushEnv(), "push", ranges={"force": (0.0, 10.0)}, log_scale=True)
+    auto = GainSchedule(ToyPushEnv(), "push", ranges={"force": (0.0, 10.0)})
+    assert auto.gains_for([0.0])["force"] == pytest.approx(5.0)  # linear where low = 0
     with pytest.raises(ValueError, match="no baseline"):
         GainSchedule(ToyPushEnv(), "pull")
 
@@ -59,3 +61,92 @@ def test_fixed_reset_options():
     assert env.unwrapped.force_ref == 12.0
     with pytest.raises(ValueError):
         FixedResetOptions(ToyPushEnv(), "force")
+
+
+# ----------------------------------------------------------------- every env it applies to
+import gymnasium as gym  # noqa: E402
+
+import contactgym  # noqa: E402
+from contactgym.wrappers import ImpedanceSwitch  # noqa: E402
+
+
+@pytest.mark.parametrize("env_id", contactgym.env_ids())
+def test_gain_schedule_check_env_on_every_env(env_id):
+    name = contactgym.list_baselines(env_id)[0]
+    env = GainSchedule(gym.make(env_id), name, observe_gains=True)
+    check_env(env, skip_render_check=True)
+    obs, _ = env.reset(seed=0)
+    obs, r, term, trunc, info = env.step(env.action_space.sample())
+    assert set(info["gains"]) == set(env.gain_names) and "time" in info
+    assert np.all(np.isfinite(obs["gains"]))
+    env.close()
+
+
+@pytest.mark.parametrize("env_id", contactgym.env_ids())
+def test_every_baseline_exposes_schedulable_gains(env_id):
+    env = gym.make(env_id)
+    for name in contactgym.list_baselines(env_id):
+        policy = contactgym.make_baseline(env, name)
+        assert set(policy.gain_ranges) <= set(policy.default_gains)
+        wrapped = GainSchedule(env, name)  # needs at least one gain with a finite range
+        assert wrapped.action_space.shape[0] >= 1
+    env.close()
+
+
+@pytest.mark.parametrize("env_id", ["contactgym/Impact-v0", "contactgym/ArmImpact-v0"])
+@pytest.mark.parametrize("mode", ["discrete", "continuous"])
+def test_impedance_switch_check_env(env_id, mode):
+    env = ImpedanceSwitch(gym.make(env_id, duration=0.002), mode=mode, observe_impedance=True)
+    check_env(env, skip_render_check=True)
+    env.close()
+
+
+@pytest.mark.parametrize("env_id", ["contactgym/Impact-v0", "contactgym/ArmImpact-v0"])
+def test_impedance_switch_driven_by_law_37_reproduces_the_analytic_baseline(env_id):
+    """An agent that picks M_min exactly when x' x'' < 0 is the mass_switching baseline."""
+    kwargs = {"duration": 0.03}
+    env = ImpedanceSwitch(gym.make(env_id, **kwargs))
+    obs, _ = env.reset(seed=0)
+    axis = 0 if env_id.endswith("/Impact-v0") else 1
+    M = 1
+    while True:
+        prod = obs["velocity"][axis] * obs["acceleration"][axis]
+        M = 0 if prod < 0 else (1 if prod > 0 else M)  # (37), hold at 0
+        obs, r, term, trunc, info = env.step(M)
+        if term or trunc:
+            break
+    ref_env = gym.make(env_id, **kwargs)
+    ref_obs, _ = ref_env.reset(seed=0)
+    policy = contactgym.make_baseline(ref_env, "mass_switching", stop_factor=0.0)
+    policy.reset(seed=0)
+    while True:
+        ref_obs, r, term, trunc, ref_info = ref_env.step(policy(ref_obs))
+        if term or trunc:
+            break
+    ours, theirs = info["episode_metrics"], ref_info["episode_metrics"]
+    assert ours["peak_force_N"] == pytest.approx(theirs["peak_force_N"], rel=1e-9)
+    assert info["switches"] == theirs["switches"]
+    assert ours["peak_force_N"] < 250.0  # switching, not the 430 N of a fixed M_d = 10
+    env.close()
+    ref_env.close()
+
+
+def test_impedance_switch_validation():
+    env = ImpedanceSwitch(gym.make("contactgym/Impact-v0", duration=0.001))
+    env.reset(seed=0)
+    for bad in (2, -1, 0.5, np.nan, "x", True, [0, 1]):
+        with pytest.raises(ValueError):
+            env.step(bad)
+    env.step(np.int64(1))
+    cont = ImpedanceSwitch(gym.make("contactgym/Impact-v0", duration=0.001), mode="continuous")
+    cont.reset(seed=0)
+    for bad in (np.array([np.nan, 0.0]), np.array([2.0, 0.0]), np.zeros(3)):
+        with pytest.raises(ValueError):
+            cont.step(bad)
+    assert cont.impedance_for(np.array([-1.0, 1.0])) == pytest.approx((0.01, 1e4))
+    with pytest.raises(ValueError, match="applies to"):
+        ImpedanceSwitch(gym.make("contactgym/SurfaceTracking-v0"))
+    with pytest.raises(ValueError):
+        ImpedanceSwitch(gym.make("contactgym/Impact-v0"), M_min=-1.0)
+    with pytest.raises(ValueError):
+        ImpedanceSwitch(gym.make("contactgym/Impact-v0"), hold=0)

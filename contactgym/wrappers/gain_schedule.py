@@ -13,7 +13,7 @@ from gymnasium import spaces
 import contactgym
 
 
-class GainSchedule(gym.Wrapper):
+class GainSchedule(gym.Wrapper, gym.utils.RecordConstructorArgs):
     """Action: ``Box(-1, 1, (k,))`` mapped onto k named gains of ``baseline``.
 
     Args:
@@ -21,8 +21,8 @@ class GainSchedule(gym.Wrapper):
         baseline: baseline name (see ``contactgym.list_baselines``).
         gains: names of the gains the agent sets (default: every gain with a finite range).
         ranges: ``{name: (low, high)}`` overriding the baseline's documented ``gain_ranges``.
-        log_scale: map [-1, 1] log-uniformly onto [low, high] (default; needs low > 0), else
-            linearly.
+        log_scale: ``"auto"`` (default): log-uniform where low > 0 and high/low >= 10, linear
+            otherwise; ``True``: log-uniform for every gain (needs low > 0); ``False``: linear.
         observe_gains: add the current gains (normalised action values) under the observation
             key ``"gains"``.
         baseline_kwargs: fixed gain overrides passed to ``make_baseline``.
@@ -38,12 +38,22 @@ class GainSchedule(gym.Wrapper):
         baseline: str,
         gains=None,
         ranges=None,
-        log_scale: bool = True,
+        log_scale="auto",
         observe_gains: bool = False,
         baseline_kwargs=None,
     ):
-        super().__init__(env)
+        gym.utils.RecordConstructorArgs.__init__(
+            self,
+            baseline=baseline,
+            gains=gains,
+            ranges=ranges,
+            log_scale=log_scale,
+            observe_gains=observe_gains,
+            baseline_kwargs=baseline_kwargs,
+        )
+        gym.Wrapper.__init__(self, env)
         self.policy = contactgym.make_baseline(env, baseline, **(baseline_kwargs or {}))
+        self._initial_gains = dict(self.policy.gains)  # restored at every reset
         available = self.policy.gain_ranges
         ranges = dict(ranges or {})
         unknown = set(ranges) - set(self.policy.default_gains)
@@ -78,15 +88,20 @@ class GainSchedule(gym.Wrapper):
                     f"range ({lo}, {hi}) of gain {g!r} leaves its admissible range "
                     f"({base_lo}, {base_hi})"
                 )
-            if log_scale and lo <= 0:
+            if log_scale not in (True, False, "auto"):
+                raise ValueError(f"log_scale must be True, False or 'auto', got {log_scale!r}")
+            if log_scale is True and lo <= 0:
                 raise ValueError(
                     f"log_scale needs a positive range for gain {g!r}, got "
-                    f"({lo}, {hi}); pass log_scale=False"
+                    f"({lo}, {hi}); pass log_scale=False or 'auto'"
                 )
             lows.append(lo)
             highs.append(hi)
         self.low, self.high = np.array(lows), np.array(highs)
-        self.log_scale = log_scale
+        if log_scale == "auto":
+            self.log = (self.low > 0) & (self.high >= 10 * self.low)
+        else:
+            self.log = np.full(len(gains), bool(log_scale))
         self.observe_gains = observe_gains
         self.action_space = spaces.Box(-1.0, 1.0, shape=(len(gains),), dtype=np.float32)
         if observe_gains:
@@ -103,10 +118,10 @@ class GainSchedule(gym.Wrapper):
     def gains_for(self, action) -> dict:
         """The gain values an action maps to."""
         a = (np.asarray(action, float) + 1.0) / 2.0
-        if self.log_scale:
-            values = np.exp(np.log(self.low) + a * (np.log(self.high) - np.log(self.low)))
-        else:
-            values = self.low + a * (self.high - self.low)
+        linear = self.low + a * (self.high - self.low)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            logs = np.exp(np.log(self.low) + a * (np.log(self.high) - np.log(self.low)))
+        values = np.where(self.log, logs, linear)
         return dict(zip(self.gain_names, values.tolist(), strict=True))
 
     def _check(self, action) -> np.ndarray:
@@ -130,6 +145,7 @@ class GainSchedule(gym.Wrapper):
 
     def reset(self, *, seed=None, options=None):
         obs, info = self.env.reset(seed=seed, options=options)
+        self.policy.gains = dict(self._initial_gains)
         self.policy.reset(seed=seed)
         self._obs_env = obs
         self._last_action = np.zeros(len(self.gain_names))

@@ -6,13 +6,14 @@ from __future__ import annotations
 import gymnasium as gym
 
 
-class FixedResetOptions(gym.Wrapper):
+class FixedResetOptions(gym.Wrapper, gym.utils.RecordConstructorArgs):
     """Merge ``options`` into the options of every ``reset`` (explicit ones take precedence)."""
 
     def __init__(self, env, options: dict):
         if not isinstance(options, dict):
             raise ValueError(f"options must be a dict, got {type(options).__name__}")
-        super().__init__(env)
+        gym.utils.RecordConstructorArgs.__init__(self, options=options)
+        gym.Wrapper.__init__(self, env)
         self.options = dict(options)
 
     def reset(self, *, seed=None, options=None):
