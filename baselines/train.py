@@ -29,7 +29,7 @@ import yaml
 
 import contactgym
 from baselines.evaluate import jsonable
-from contactgym.wrappers import FixedResetOptions, GainSchedule
+from contactgym.wrappers import FixedResetOptions, GainSchedule, ImpedanceSwitch
 
 HYPERPARAMS = Path(__file__).resolve().parent / "hyperparams"
 ALGOS = ("ppo", "sac", "dqn")
@@ -63,28 +63,29 @@ def load_hyperparams(algo: str, env_id: str, overrides: dict | None = None) -> d
     return params
 
 
-def wrap(env, wrapper: str, baseline: str | None):
+def wrap(env, wrapper: str, baseline: str | None, wrapper_kwargs: dict | None = None):
+    kwargs = dict(wrapper_kwargs or {})
     if wrapper == "none":
         return env
     if wrapper == "gains":
         if baseline is None:
             raise SystemExit("--wrapper gains needs --baseline NAME")
-        return GainSchedule(env, baseline)
+        return GainSchedule(env, baseline, **kwargs)
     if wrapper == "impedance":
-        from contactgym.wrappers import ImpedanceSwitch
-
-        return ImpedanceSwitch(env)
+        return ImpedanceSwitch(env, **kwargs)
     raise SystemExit(f"unknown wrapper {wrapper!r}")
 
 
-def make_env_fn(env_id, wrapper, baseline, reset_options, env_kwargs, monitor_file=None):
+def make_env_fn(
+    env_id, wrapper, baseline, reset_options, env_kwargs, monitor_file=None, wrapper_kwargs=None
+):
     def _make():
         from stable_baselines3.common.monitor import Monitor
 
         env = gym.make(env_id, **(env_kwargs or {}))
         if reset_options:
             env = FixedResetOptions(env, reset_options)
-        env = wrap(env, wrapper, baseline)
+        env = wrap(env, wrapper, baseline, wrapper_kwargs)
         return Monitor(env, monitor_file, info_keywords=())
 
     return _make
@@ -166,6 +167,9 @@ def parse_args(argv):
         "fixed and mass_switching with the impedance wrapper, else the env's first baseline)",
     )
     p.add_argument(
+        "--wrapper-kwargs", default="{}", help="JSON dict passed to the wrapper's constructor"
+    )
+    p.add_argument(
         "--hyperparams", default="{}", help="JSON dict overriding the hyperparameter file's entry"
     )
     p.add_argument("--tensorboard", action="store_true", help="write TensorBoard logs")
@@ -177,6 +181,7 @@ def parse_args(argv):
         args.reset_options = json.loads(args.reset_options)
         args.env_kwargs = json.loads(args.env_kwargs)
         args.hyperparams = json.loads(args.hyperparams)
+        args.wrapper_kwargs = json.loads(args.wrapper_kwargs)
     except json.JSONDecodeError as e:
         p.error(f"--reset-options/--env-kwargs/--hyperparams must be JSON: {e}")
     if args.timesteps is not None and args.timesteps < 1:
@@ -210,6 +215,7 @@ def main(argv=None) -> int:
             args.reset_options,
             args.env_kwargs,
             str(out / f"monitor{i}"),
+            args.wrapper_kwargs,
         )
         for i in range(n_envs)
     ]
@@ -267,6 +273,7 @@ def main(argv=None) -> int:
         else gym.make(args.env, **args.env_kwargs),
         wrapper,
         baseline,
+        args.wrapper_kwargs,
     )
     agent = [
         episode_metrics(env, lambda o: model.predict(obs_filter(o), deterministic=True)[0], s)
@@ -297,6 +304,7 @@ def main(argv=None) -> int:
         base_env.close()
         analytic[name] = summarise(runs)
     result = {
+        "wrapper_kwargs": args.wrapper_kwargs,
         "env": args.env,
         "algo": args.algo,
         "wrapper": wrapper,

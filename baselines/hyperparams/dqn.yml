@@ -14,3 +14,22 @@ default:
   train_freq: 4
   gamma: 0.99
   policy_kwargs: "dict(net_arch=[64, 64])"
+
+# impact switching: one decision per 10 us control period, 5000-step episodes (duration 0.05 s)
+contactgym/Impact-v0:
+  policy: MultiInputPolicy
+  n_timesteps: 150000
+  n_envs: 1
+  env_wrapper: contactgym.wrappers.ImpedanceSwitch
+  normalize: true
+  learning_starts: 5000
+  buffer_size: 100000
+  batch_size: 128
+  learning_rate: 0.0005
+  exploration_fraction: 0.2
+  exploration_final_eps: 0.01
+  target_update_interval: 2000
+  train_freq: 8
+  gradient_steps: 1
+  gamma: 0.99
+  policy_kwargs: "dict(net_arch=[64, 64])"

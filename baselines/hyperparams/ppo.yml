@@ -9,3 +9,20 @@ default:
   learning_rate: 0.0003
   gamma: 0.99
   policy_kwargs: "dict(net_arch=[64, 64])"
+
+# gain scheduling of pid_local on random surfaces (4000-step episodes at T = 3 ms)
+contactgym/SurfaceTracking-v0:
+  policy: MultiInputPolicy
+  n_timesteps: 40000
+  n_envs: 1
+  env_wrapper: contactgym.wrappers.GainSchedule
+  baseline: pid_local
+  normalize: true
+  n_steps: 2000
+  batch_size: 250
+  n_epochs: 5
+  learning_rate: 0.0003
+  gamma: 0.995
+  gae_lambda: 0.95
+  ent_coef: 0.0
+  policy_kwargs: "dict(net_arch=[64, 64], log_std_init=-1.0)"

@@ -603,6 +603,8 @@ class SurfaceTrackingEnv(ContactEnv):
             "orient_err_final_deg": float(np.rad2deg(M.max_abs(M.tail(log["orient_err"])))),
             "force_err_final_N": M.max_abs(M.tail(lam - lam_d)),
             "force_err_max_N": M.max_abs(lam - lam_d),
+            "force_err_rms_N": M.rms(lam - lam_d),
+            "pos_err_rms_mm": 1e3 * M.rms(log["pos_err"]),
             "force_overshoot_pct": M.overshoot_pct(lam, lam_d),
             "contact_losses": M.contact_losses(log["in_contact"]),
             "param_conv_time_s": float("nan"),
