@@ -44,7 +44,7 @@ EXPERIMENTS = {
             "fixed",
             "mass_switching",
         ],
-        "timesteps": 150_000,
+        "timesteps": 60_000,
         "eval_episodes": 10,
         "metrics": ["peak_force_N", "settling_time_ms", "overshoot_pct", "contact_losses"],
         "budget_s": 600,
@@ -76,7 +76,7 @@ EXPERIMENTS = {
             "--compare",
             "pid_local",
         ],
-        "timesteps": 40_000,
+        "timesteps": 30_000,
         "eval_episodes": 10,
         "metrics": [
             "force_err_rms_N",

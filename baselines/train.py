@@ -192,6 +192,10 @@ def parse_args(argv):
 def main(argv=None) -> int:
     args = parse_args(argv)
     import stable_baselines3 as sb3
+    import torch
+
+    # small networks: one thread avoids oversubscribing a laptop's cores (and is faster here)
+    torch.set_num_threads(1)
     from stable_baselines3.common.callbacks import CheckpointCallback
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
 
