@@ -204,3 +204,22 @@ def test_force_reading_at_rest_does_not_drift():
             forces.append(sensor.read().normal_force)
     world.close()
     assert np.ptp(forces) < 1e-6 and abs(np.mean(forces) - 20.0) < 1e-3
+
+
+@pytest.mark.slow
+def test_full_80s_cooperative_schedule_completes_bounded():
+    """Issue 8's long run: the whole 80 s schedule with the observer baseline."""
+    env = gym.make("contactgym/CooperativeGrasp-v0")
+    obs, _ = env.reset(seed=0)
+    policy = contactgym.make_baseline(env, "observer")
+    policy.reset(seed=0)
+    steps = 0
+    while True:
+        obs, r, term, trunc, info = env.step(policy(obs))
+        steps += 1
+        assert all(np.all(np.isfinite(v)) and np.all(np.abs(v) < 1e6) for v in obs.values())
+        if term or trunc:
+            break
+    env.close()
+    assert trunc and not term and not info["unstable"] and not info.get("dropped", False)
+    assert info["time"] == pytest.approx(80.0, abs=0.01) and steps > 8000
