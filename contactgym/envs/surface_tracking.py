@@ -110,6 +110,7 @@ the observed ``force`` is the total contact force (normal + friction) plus the s
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -118,7 +119,7 @@ from gymnasium import spaces
 from .. import metrics as M
 from ..models.arms import A465_PLANAR, PlanarA465Model
 from ..models.constraints import Circle, Plane, Sphere, surface_from_dict
-from ..models.trajectories import quintic, sine_force
+from ..models.trajectories import sine_force
 from ..sim import (
     ContactParameters,
     ContactSensor,
@@ -154,7 +155,7 @@ class Task:
     known_k: float = 0.0  # the circle's known centre height (thesis: 0)
 
     def progress_ref(self, t):
-        s, ds, dds = quintic(t, 0.0, self.t_f)
+        s, ds, dds = quintic_scalar(t, self.t_f)
         d = self.p1 - self.p0
         return np.array([self.p0 + s * d, ds * d, dds * d])
 
@@ -170,6 +171,18 @@ class Task:
             n, x0 = self.surface.normal, self.surface.point
             return np.array([p, x0[1] - n[0] / n[1] * (p - x0[0])])
         return self.surface.point_at(np.rad2deg(p))
+
+
+def quintic_scalar(t: float, t_f: float):
+    """:func:`~contactgym.models.trajectories.quintic` from 0 to ``t_f`` for a scalar time, in
+    plain floats (the same operations in the same order, hence bitwise the same values; the
+    numpy version costs ~5 us per call on scalars, this one ~0.5 us)."""
+    u = min(max(t / t_f, 0.0), 1.0)
+    return (
+        u**3 * (10 - 15 * u + 6 * u**2),
+        30 * u**2 * (1 - u) ** 2 / t_f,
+        60 * u * (1 - u) * (1 - 2 * u) / t_f**2,
+    )
 
 
 def _circle_through(point, radius, k, center_x_near):
@@ -481,9 +494,13 @@ class SurfaceTrackingEnv(ContactEnv):
         w.step(5)
         w.time, w.physics_steps = 0.0, 0
         self._estimates = []
-        self._log = {k: [] for k in _LOG_KEYS}
+        self._geometry = _TrueGeometry(task)
+        self._log = _Log(int(task.duration / task.control_dt) + 8)
         self._reading = self.sensor.read()
-        self._after_step(None, initial=True)
+        q, _ = self.robot.state()
+        self._tau = self.robot.torques
+        self._cache_references(q, 0.0)
+        self._after_step(None)
 
     def controller_context(self) -> dict:
         t = self.task
@@ -503,7 +520,14 @@ class SurfaceTrackingEnv(ContactEnv):
 
     # ------------------------------------------------------------------ steps
     def _apply_action(self, a):
-        self.robot.set_torques(a * self.model.torque_limit)
+        self._tau = a * self.model.torque_limit
+        self.robot.set_torques(self._tau)
+
+    def _cache_references(self, q, t):
+        """One evaluation per step of what both the observation and the log use."""
+        self._x = self.model.fk(q)
+        self._progress = self.task.progress_ref(t)
+        self._force_ref = self.task.force_ref(t)
 
     def _observe(self):
         q, dq = self.robot.state()
@@ -512,53 +536,41 @@ class SurfaceTrackingEnv(ContactEnv):
         if self.noise.active:
             f = self.noise.apply(f, self.bias, self.np_random)
         t = self.world.time
+        self._cache_references(q, t)
         return {
             "q": q,
             "dq": dq,
             "force": np.asarray(f, float),
-            "pose": self.model.fk(q),
-            "progress_ref": self.task.progress_ref(t),
-            "force_ref": self.task.force_ref(t),
+            "pose": self._x,  # fresh arrays each step; the log reads them before the caller
+            "progress_ref": self._progress,
+            "force_ref": self._force_ref,
             "time": np.array([t]),
         }
 
-    def _errors(self, q):
-        """(desired point on the true surface, position error, orientation error, lambda)."""
-        x = self.model.fk(q)
-        t = self.world.time
-        p = self.task.progress_ref(t)[0]
-        xd = self.task.desired_point(p)
-        n = self.task.surface.grad(self.task.surface.project(x[:2]))
-        phi_true = np.arctan2(-n[1], -n[0])
-        e_phi = float(np.angle(np.exp(1j * (x[2] - phi_true))))
-        return x, xd, float(np.linalg.norm(x[:2] - xd)), e_phi, phi_true
-
-    def _after_step(self, obs, initial=False):
-        q, _ = self.robot.state()
-        x, xd, e_p, e_phi, phi_true = self._errors(q)
-        L = self._log
-        L["t"].append(self.world.time)
-        L["x"].append(x)
-        L["x_des"].append(xd)
-        L["phi_des"].append(phi_true)
-        L["pos_err"].append(e_p)
-        L["orient_err"].append(e_phi)
-        L["lam"].append(self._reading.normal_force)
-        L["lam_d"].append(self.task.force_ref(self.world.time)[0])
-        L["in_contact"].append(self._reading.in_contact)
-        L["phi_surface"].append(self.task.surface.phi(x[:2]))
-        L["tau"].append(self.robot.torques)
-        L["n_points"].append(self._reading.n_points)
+    def _after_step(self, obs):
+        """Log the sample observed last (the true-surface errors are computed here only)."""
+        x0, x1, x2 = self._x.tolist()
+        xd0, xd1, e_p, e_phi, phi_true, phi_s = self._geometry.errors(
+            x0, x1, x2, float(self._progress[0])
+        )
+        r = self._reading
+        self._log.append(
+            (
+                self.world.time, x0, x1, x2, xd0, xd1, phi_true, e_p, e_phi, r.normal_force,
+                float(self._force_ref[0]), r.in_contact, phi_s, *self._tau.tolist(), r.n_points,
+            )
+        )  # fmt: skip
+        self._last = (e_p, e_phi, r.normal_force, float(self._force_ref[0]), r.in_contact, phi_s)
 
     def _reward(self, obs):
-        L = self._log
-        r = (L["pos_err"][-1] / 0.01) ** 2
-        r += 0.2 * (L["orient_err"][-1] / np.deg2rad(5.0)) ** 2
-        r += ((L["lam"][-1] - L["lam_d"][-1]) / 10.0) ** 2
-        return -r - (0.0 if L["in_contact"][-1] else 10.0)
+        e_p, e_phi, lam, lam_d, in_contact, _ = self._last
+        r = (e_p / 0.01) ** 2
+        r += 0.2 * (e_phi / _FIVE_DEG) ** 2
+        r += ((lam - lam_d) / 10.0) ** 2
+        return -r - (0.0 if in_contact else 10.0)
 
     def _task_done(self):
-        if self._log["phi_surface"][-1] > self.max_separation:
+        if self._last[5] > self.max_separation:
             return True, False
         return False, self.world.time >= self.task.duration - 1e-9
 
@@ -570,8 +582,7 @@ class SurfaceTrackingEnv(ContactEnv):
 
     # ---------------------------------------------------------------- metrics
     def _build_episode_log(self):
-        log = {k: np.asarray(v, float) for k, v in self._log.items()}
-        log["in_contact"] = np.asarray(self._log["in_contact"], bool)
+        log = self._log.arrays()
         theta = self.task.surface.theta
         log["theta_true"] = theta
         if self._estimates:
@@ -584,12 +595,8 @@ class SurfaceTrackingEnv(ContactEnv):
 
     def _is_success(self):
         """Per step: in contact, |lambda - lambda_d| < 2 N and position error < 2 mm."""
-        L = self._log
-        return bool(
-            L["in_contact"][-1]
-            and abs(L["lam"][-1] - L["lam_d"][-1]) < 2.0
-            and L["pos_err"][-1] < 2e-3
-        )
+        e_p, _, lam, lam_d, in_contact, _ = self._last
+        return bool(in_contact and abs(lam - lam_d) < 2.0 and e_p < 2e-3)
 
     def _episode_metrics(self, unstable):
         log = self._build_episode_log()
@@ -623,10 +630,88 @@ class SurfaceTrackingEnv(ContactEnv):
         return m
 
 
-_LOG_KEYS = (
-    "t", "x", "x_des", "phi_des", "pos_err", "orient_err", "lam", "lam_d", "in_contact",
-    "phi_surface", "tau", "n_points",
-)  # fmt: skip
+_FIVE_DEG = float(np.deg2rad(5.0))
+
+#: episode-log columns: name -> column (scalar series) or slice (vector series)
+_LOG_COLUMNS = {
+    "t": 0, "x": slice(1, 4), "x_des": slice(4, 6), "phi_des": 6, "pos_err": 7,
+    "orient_err": 8, "lam": 9, "lam_d": 10, "in_contact": 11, "phi_surface": 12,
+    "tau": slice(13, 16), "n_points": 16,
+}  # fmt: skip
+
+
+class _Log:
+    """The per-step log in one preallocated float array (one row per sample, grown by doubling
+    if an episode is stepped past its planned length)."""
+
+    width = 17
+
+    def __init__(self, capacity: int):
+        self.rows = np.empty((max(int(capacity), 1), self.width))
+        self.n = 0
+
+    def append(self, row) -> None:
+        if self.n == len(self.rows):
+            self.rows = np.concatenate([self.rows, np.empty_like(self.rows)])
+        self.rows[self.n] = row
+        self.n += 1
+
+    def arrays(self) -> dict:
+        rows = self.rows[: self.n]
+        log = {k: rows[:, c].copy() for k, c in _LOG_COLUMNS.items()}
+        log["in_contact"] = log["in_contact"].astype(bool)
+        return log
+
+
+class _TrueGeometry:
+    """The true surface's errors of a tip pose, in scalar arithmetic (env side: metrics and
+    reward only). Each value is computed with the same operations as ``Task.desired_point``,
+    ``surface.project/grad/phi``, ``np.arctan2`` and ``np.linalg.norm`` (norm and the dot
+    products stay numpy calls, whose BLAS summation may fuse multiply-adds), so the logged
+    series are bitwise those of the array code (checked in the tests)."""
+
+    def __init__(self, task: Task):
+        surf = task.surface
+        self.plane = surf.kind == "plane"
+        self.progress_x = task.progress == "x"
+        if self.plane:
+            n, x0 = surf.normal, surf.point
+            self.normal, self.point = n, x0
+            self.px, self.py = float(x0[0]), float(x0[1])
+            self.slope = float(n[0] / n[1])
+            self.phi_true = float(np.arctan2(-n[1], -n[0]))
+        else:
+            self.center = surf.center
+            self.cx, self.cy = float(surf.center[0]), float(surf.center[1])
+            self.R = surf.radius
+        self.task = task
+
+    def desired(self, p: float):
+        if self.progress_x:  # plane: Task.desired_point
+            return p, self.py - self.slope * (p - self.px)
+        a = math.radians(math.degrees(p))  # Circle.point_at(np.rad2deg(p))
+        return self.cx + self.R * math.cos(a), self.cy + self.R * math.sin(a)
+
+    def errors(self, x0: float, x1: float, x2: float, p: float):
+        """(x_d, y_d, position error, orientation error, phi_true, phi(x)) on the true surface."""
+        xd0, xd1 = self.desired(p)
+        e = np.array((x0 - xd0, x1 - xd1))
+        e_p = math.sqrt(e.dot(e))
+        if self.plane:
+            phi_true = self.phi_true
+            phi_s = float(self.normal @ (np.array((x0, x1)) - self.point))
+        else:
+            d = np.array((x0 - self.cx, x1 - self.cy))
+            dd = d.dot(d)
+            nrm = math.sqrt(dd)
+            R = self.R
+            n0 = (self.cx + R * d[0] / nrm - self.cx) / R  # grad(project(x))
+            n1 = (self.cy + R * d[1] / nrm - self.cy) / R
+            phi_true = float(np.arctan2(-n1, -n0))
+            phi_s = float((d @ d) / (2 * R) - R / 2)
+        de = x2 - phi_true
+        e_phi = float(np.arctan2(math.sin(de), math.cos(de)))  # = np.angle(np.exp(1j de))
+        return xd0, xd1, e_p, e_phi, phi_true, phi_s
 
 
 # --------------------------------------------------------------- evaluation contract
