@@ -9,15 +9,28 @@ from gymnasium.utils.env_checker import check_env
 
 import contactgym
 from contactgym import make_baseline
+from contactgym.controllers.base import torque_to_action
 from contactgym.controllers.local_surface import LocalSurfaceEstimator
-from contactgym.controllers.surface_adaptive import planar_jacobian_dot, regressor_W
+from contactgym.controllers.surface_adaptive import (
+    gain_bounded,
+    planar_jacobian_dot,
+    regressor_W,
+    spectral_norm_2x2,
+)
+from contactgym.controllers.surface_pid import rank1_projections, to_action
 from contactgym.envs.surface_tracking import (
     SurfaceTrackingEnv,
+    _Log,
+    _TrueGeometry,
     evaluation_cases,
+    quintic_scalar,
     random_surface_distribution,
+    scenario_task,
 )
 from contactgym.models.arms import PlanarA465Model
 from contactgym.models.constraints import Circle
+from contactgym.models.projections import projections
+from contactgym.models.trajectories import quintic
 
 ENV_ID = "contactgym/SurfaceTracking-v0"
 
@@ -209,6 +222,65 @@ def test_numpy_helpers():
     np.testing.assert_allclose(est.normal, np.array([1.0, 1.0]) / np.sqrt(2))
     with pytest.raises(ValueError):
         LocalSurfaceEstimator(1, 0.5, smoothing=1.0)
+
+
+def _old_planar_jacobian_dot(a, q, dq):
+    """The array form the scalar planar_jacobian_dot replaced (cumulative sums)."""
+    th, w = np.cumsum(q), np.cumsum(dq)
+    rx = np.asarray(a) * np.cos(th) * w
+    ry = np.asarray(a) * np.sin(th) * w
+    return np.array([-np.cumsum(rx[::-1])[::-1], -np.cumsum(ry[::-1])[::-1], np.zeros(3)])
+
+
+def test_fast_paths_are_bitwise_the_reference_code():
+    """The hot-path rewrites (issue 8) compute the same floats as the general code they replace."""
+    rng = np.random.default_rng(7)
+    m = PlanarA465Model()
+    for t in np.concatenate([[-1.0, 0.0, 8.0, 9.5], rng.uniform(0.0, 8.0, 300)]):
+        assert quintic_scalar(float(t), 8.0) == tuple(float(v) for v in quintic(t, 0.0, 8.0))
+    for _ in range(300):
+        j = rng.normal(size=3) * rng.choice([1e-2, 1.0, 30.0])
+        Jp, Q = rank1_projections(j)
+        Jp_ref, _, Q_ref = projections(j[None, :])
+        assert np.array_equal(Jp, Jp_ref[:, 0]) and np.array_equal(Q, Q_ref)
+        tau = rng.normal(size=3) * 300.0
+        assert np.array_equal(to_action(tau, m.torque_limit), torque_to_action(tau, m.torque_limit))
+        q, u = rng.normal(size=3), rng.normal(size=3)
+        assert np.array_equal(planar_jacobian_dot(m.a, q, u), _old_planar_jacobian_dot(m.a, q, u))
+        G = rng.normal(size=(2, 2)) * rng.choice([1e-3, 1.0, 100.0])
+        np.testing.assert_allclose(spectral_norm_2x2(G), np.linalg.norm(G, 2), rtol=1e-7)
+        svd = np.linalg.norm(G, 2)
+        for rho in (svd, svd * (1 + 1e-12), svd * (1 - 1e-12), 2 * svd, 0.5 * svd):
+            assert gain_bounded(G, rho) == (svd <= rho)
+
+
+@pytest.mark.parametrize("scenario", ["plane80", "circle"])
+def test_true_surface_errors_are_bitwise_the_surface_methods(scenario):
+    """The env's scalar error code against Task.desired_point and the surface's own methods."""
+    task = scenario_task(scenario)
+    geo, surf = _TrueGeometry(task), task.surface
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        x = np.array([*(task.start + rng.normal(size=2) * 0.01), rng.normal()])
+        p = float(task.progress_ref(rng.uniform(0.0, task.t_f))[0])
+        xd = task.desired_point(p)
+        n = surf.grad(surf.project(x[:2]))
+        phi_true = np.arctan2(-n[1], -n[0])
+        ref = (
+            *xd, float(np.linalg.norm(x[:2] - xd)),
+            float(np.angle(np.exp(1j * (x[2] - phi_true)))), phi_true, surf.phi(x[:2]),
+        )  # fmt: skip
+        assert geo.errors(*x.tolist(), p) == ref
+
+
+def test_log_buffer_grows_past_its_planned_length():
+    log = _Log(2)
+    rows = np.arange(5 * _Log.width, dtype=float).reshape(5, _Log.width)
+    for r in rows:
+        log.append(tuple(r))
+    out = log.arrays()
+    assert np.array_equal(out["t"], rows[:, 0]) and np.array_equal(out["tau"], rows[:, 13:16])
+    assert out["in_contact"].dtype == bool and out["x"].shape == (5, 3)
 
 
 def test_adaptive_estimate_converges_to_a_surface_other_than_its_guess():

@@ -32,36 +32,67 @@ theta^_R starts at the model's values (the simulated arm is the model); Gamma_R 
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
-from ..models.projections import projections
 from .base import Policy, torque_to_action
-from .surface_pid import ContactRecovery, safe_ik
+from .surface_pid import ContactRecovery, rank1_projections, safe_ik, to_action
+
+_I2 = np.eye(2)
+_I2.setflags(write=False)
 
 
 def regressor_W(kind, x, k=0.0):
     """W_x(x): plane I (3.18-3.22); circle [[x, y - k], [-1, 0]] ([CORR] 5.14)."""
     if kind == "plane":
-        return np.eye(2)
+        return _I2  # read-only constant
     return np.array([[x[0], x[1] - k], [-1.0, 0.0]])
 
 
 def planar_jacobian_dot(a, q, dq):
     """dJ/dt of the planar A465's analytic Jacobian (spec 1.1), (3, 3); a = (a1, a2, a3)."""
-    a1, a2, a3 = a
-    th = np.cumsum(q)
-    w = np.cumsum(dq)
-    c, s = np.cos(th), np.sin(th)
-    rx = np.array([a1 * c[0] * w[0], a2 * c[1] * w[1], a3 * c[2] * w[2]])
-    ry = np.array([a1 * s[0] * w[0], a2 * s[1] * w[1], a3 * s[2] * w[2]])
-    # column j collects the links j..3: reversed cumulative sums
-    return np.array([-np.cumsum(rx[::-1])[::-1], -np.cumsum(ry[::-1])[::-1], np.zeros(3)])
+    a1, a2, a3 = (float(v) for v in a)
+    q1, q2, q3 = (float(v) for v in q)
+    d1, d2, d3 = (float(v) for v in dq)
+    th1, th2 = q1, q1 + q2  # absolute link angles and rates (cumulative sums)
+    th3, w1, w2 = th2 + q3, d1, d1 + d2
+    w3 = w2 + d3
+    rx1, rx2, rx3 = a1 * math.cos(th1) * w1, a2 * math.cos(th2) * w2, a3 * math.cos(th3) * w3
+    ry1, ry2, ry3 = a1 * math.sin(th1) * w1, a2 * math.sin(th2) * w2, a3 * math.sin(th3) * w3
+    # column j collects the links j..3
+    return np.array(
+        [
+            [-(rx3 + rx2 + rx1), -(rx3 + rx2), -rx3],
+            [-(ry3 + ry2 + ry1), -(ry3 + ry2), -ry3],
+            [0.0, 0.0, 0.0],
+        ]
+    )
+
+
+def spectral_norm_2x2(M) -> float:
+    """||M||_2 of a 2x2 matrix in closed form: sigma_max^2 = (S + sqrt(S^2 - 4 det^2))/2 with
+    S the squared Frobenius norm (an SVD costs ~15 us). Relative error ~1e-8 (cancellation when
+    the two singular values nearly coincide)."""
+    a, b, c, d = M.ravel().tolist()
+    S = a * a + b * b + c * c + d * d
+    det = a * d - b * c
+    return math.sqrt(0.5 * (S + math.sqrt(max(S * S - 4.0 * det * det, 0.0))))
+
+
+def gain_bounded(Gamma, rho) -> bool:
+    """||Gamma||_2 <= rho (3.67); the closed form decides unless it is within 1e-6 of rho,
+    where the SVD norm decides (so the decision is always the SVD's)."""
+    norm = spectral_norm_2x2(Gamma) if Gamma.shape == (2, 2) else np.linalg.norm(Gamma, 2)
+    if abs(norm - rho) <= 1e-6 * rho:
+        norm = np.linalg.norm(Gamma, 2)
+    return norm <= rho
 
 
 def estimated_desired(kind, theta, ref, start, k=0.0):
     """Desired (x, y, phi), velocity and acceleration on the estimated surface (5.8)/(5.15-5.16)
     for the current estimate (held fixed), progress reference ref = (p, p', p'')."""
-    p, dp, ddp = ref
+    p, dp, ddp = ref.tolist() if isinstance(ref, np.ndarray) else ref
     if kind == "plane":
         slope = -theta[0] / theta[1]
         x = np.array([p, start[1] + slope * (p - start[0]), np.arctan2(-theta[1], -theta[0])])
@@ -69,7 +100,7 @@ def estimated_desired(kind, theta, ref, start, k=0.0):
         a = np.array([ddp, slope * ddp, 0.0])
         return x, v, a
     R, h = 1.0 / theta[0], theta[1] / theta[0]
-    c, s = np.cos(p), np.sin(p)
+    c, s = math.cos(p), math.sin(p)
     x = np.array([R * c + h, R * s + k, p - np.pi])  # phi_d = theta - pi (5.9)
     v = np.array([-R * s * dp, R * c * dp, dp])
     a = np.array([-R * (c * dp**2 + s * ddp), R * (-s * dp**2 + c * ddp), ddp])
@@ -161,8 +192,8 @@ class SurfaceAdaptive(Policy):
         g = self.gains
         m, T = self.model, self.dt
         q, dq, f = obs["q"], obs["dq"], obs["force"]
-        x = m.fk(q)
-        lam = float(np.linalg.norm(f))
+        x = obs["pose"]  # = m.fk(q)
+        lam = math.sqrt(f.dot(f))  # ||f_e||
         if self.report is not None:
             self.report(self.theta.copy())
         if lam < g["min_force"]:
@@ -178,13 +209,12 @@ class SurfaceAdaptive(Policy):
         Gamma = np.linalg.inv(self.Gamma_inv)
         A = np.eye(self.theta.size) + T * g["gamma"] * Gamma @ W @ W.T
         self.theta = np.linalg.solve(A, self.theta + T * g["gamma"] * Gamma @ W @ n)
-        if np.linalg.norm(Gamma, 2) <= g["rho"]:  # (3.67) bounded gain, information form
+        if gain_bounded(Gamma, g["rho"]):  # (3.67) bounded gain, information form
             self.Gamma_inv = (self.Gamma_inv + T * W @ W.T) / (1.0 + g["beta"] * T)
         J = m.jacobian(q)
         Jp = J[:2]
         J_phi = (self.theta @ W @ Jp)[None, :]  # (3.56)
-        Jpinv, _, Q = projections(J_phi)
-        Jpinv = Jpinv[:, 0]
+        Jpinv, Q = rank1_projections(J_phi[0])
         # desired trajectory on the estimated surface (5.8), (5.15-5.16), (5.9)
         xd, vd, ad = estimated_desired(
             self.kind, self.theta, obs["progress_ref"], self.start, self.k
@@ -208,10 +238,11 @@ class SurfaceAdaptive(Policy):
         # ---- updates
         self.recovery.remember(x[:2], n, xd[2])
         self.theta_R = self.theta_R - T * g["gamma_R"] * (Y.T @ s)  # (3.65)
-        cross = W @ Jp @ (dq * (dlam + g["kFi"] * self.dF) - lam * s)  # (3.66) first term
-        self.theta = self.theta - T * g["cross"] * np.linalg.inv(self.Gamma_inv) @ cross
+        if g["cross"] != 0.0:  # (3.66) first term (a zero weight leaves theta^ unchanged)
+            cross = W @ Jp @ (dq * (dlam + g["kFi"] * self.dF) - lam * s)
+            self.theta = self.theta - T * g["cross"] * np.linalg.inv(self.Gamma_inv) @ cross
         self.dF += T * dlam  # (3.60)
-        return torque_to_action(tau, self.limit)
+        return to_action(tau, self.limit)
 
 
 def make_adaptive(env, **gains):
