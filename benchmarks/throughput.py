@@ -97,7 +97,10 @@ def measure(env_id: str, steps: int, vector: bool = True) -> dict:
     settings = env.unwrapped.settings
     spc = settings.steps_per_control
     env.action_space.seed(0)
-    random_wall = _run(env, steps, lambda obs: env.action_space.sample())
+    # random actions drawn in advance: Box.sample costs more than a physics step
+    actions = [env.action_space.sample() for _ in range(256)]
+    counter = iter(range(10**12))
+    random_wall = _run(env, steps, lambda obs: actions[next(counter) % 256])
     baselines = contactgym.list_baselines(env_id)
     base_act = _BaselineAct(env, baselines[0])
     env.reset(seed=0)

@@ -17,7 +17,6 @@ from contactgym.controllers.surface_adaptive import (
     regressor_W,
     spectral_norm_2x2,
 )
-from contactgym.controllers.surface_pid import rank1_projections, to_action
 from contactgym.envs.surface_tracking import (
     SurfaceTrackingEnv,
     _Log,
@@ -29,7 +28,7 @@ from contactgym.envs.surface_tracking import (
 )
 from contactgym.models.arms import PlanarA465Model
 from contactgym.models.constraints import Circle
-from contactgym.models.projections import projections
+from contactgym.models.projections import projections, rank1_projections
 from contactgym.models.trajectories import quintic
 
 ENV_ID = "contactgym/SurfaceTracking-v0"
@@ -244,7 +243,10 @@ def test_fast_paths_are_bitwise_the_reference_code():
         Jp_ref, _, Q_ref = projections(j[None, :])
         assert np.array_equal(Jp, Jp_ref[:, 0]) and np.array_equal(Q, Q_ref)
         tau = rng.normal(size=3) * 300.0
-        assert np.array_equal(to_action(tau, m.torque_limit), torque_to_action(tau, m.torque_limit))
+        ratio = tau / m.torque_limit
+        assert np.array_equal(
+            torque_to_action(tau, m.torque_limit), np.clip(ratio, -1.0, 1.0).astype(np.float32)
+        )
         q, u = rng.normal(size=3), rng.normal(size=3)
         assert np.array_equal(planar_jacobian_dot(m.a, q, u), _old_planar_jacobian_dot(m.a, q, u))
         G = rng.normal(size=(2, 2)) * rng.choice([1e-3, 1.0, 100.0])

@@ -66,6 +66,6 @@ class Policy:
 
 def torque_to_action(tau, torque_limit) -> np.ndarray:
     """Joint torques -> the env's normalised action in [-1, 1] (clipped)."""
-    return np.clip(np.asarray(tau, float) / np.asarray(torque_limit, float), -1.0, 1.0).astype(
-        np.float32
-    )
+    # two ufuncs instead of np.clip's dispatch layers (same values)
+    ratio = np.asarray(tau, float) / np.asarray(torque_limit, float)
+    return np.minimum(np.maximum(ratio, -1.0), 1.0).astype(np.float32)

@@ -36,8 +36,9 @@ import math
 
 import numpy as np
 
+from ..models.projections import rank1_projections
 from .base import Policy, torque_to_action
-from .surface_pid import ContactRecovery, rank1_projections, safe_ik, to_action
+from .surface_pid import ContactRecovery, safe_ik
 
 _I2 = np.eye(2)
 _I2.setflags(write=False)
@@ -242,7 +243,7 @@ class SurfaceAdaptive(Policy):
             cross = W @ Jp @ (dq * (dlam + g["kFi"] * self.dF) - lam * s)
             self.theta = self.theta - T * g["cross"] * np.linalg.inv(self.Gamma_inv) @ cross
         self.dF += T * dlam  # (3.60)
-        return to_action(tau, self.limit)
+        return torque_to_action(tau, self.limit)
 
 
 def make_adaptive(env, **gains):

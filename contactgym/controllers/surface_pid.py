@@ -24,6 +24,7 @@ import math
 
 import numpy as np
 
+from ..models.projections import rank1_projections
 from .base import Policy, torque_to_action
 from .free_motion import FreeMotionLaw
 from .local_surface import LocalSurfaceEstimator
@@ -46,24 +47,6 @@ class ContactRecovery:
     def torque(self, q, dq):
         target = FreeMotionLaw.retreat_target(self.point, self.normal, self.depth)
         return self.law.torque(q, dq, np.array([target[0], target[1], self.phi]))
-
-
-_I3 = np.eye(3)
-
-
-def rank1_projections(j):
-    """(J_phi^+, Q) of one constraint row j (3,): J^+ = j^T (j j^T)^-1 (2.20), Q = I - J^+ j
-    (2.19), (2.21). The same floating-point operations as
-    :func:`~contactgym.models.projections.projections` on ``j[None, :]`` (so bitwise the same
-    values, checked in the tests) without its general-matrix inverse: ~2 us instead of ~10."""
-    Jp = j * (1.0 / j.dot(j))
-    return Jp, _I3 - np.multiply.outer(Jp, j)
-
-
-def to_action(tau, limit):
-    """:func:`~contactgym.controllers.base.torque_to_action` (same values) with two ufuncs in
-    place of ``np.clip``'s dispatch layers."""
-    return np.minimum(np.maximum(tau / limit, -1.0), 1.0).astype(np.float32)
 
 
 def safe_ik(model, x, fallback):
@@ -184,7 +167,7 @@ class SurfacePIDLocal(Policy):
         self.int_q = self.int_q + self.dt * e
         self.dF += self.dt * (lam - lam_d)  # (3.8)-(3.9)
         self.recovery.remember(x[:2], normal, xd[2])
-        return to_action(tau, self.limit)
+        return torque_to_action(tau, self.limit)
 
 
 def make_pid_local(env, **gains):

@@ -12,6 +12,7 @@ the main contact), ``is_success`` (bool), ``unstable`` (bool); at the last step
 
 from __future__ import annotations
 
+import math
 import time as _time
 from importlib import import_module
 
@@ -83,6 +84,7 @@ class ContactEnv(gym.Env):
         self._last_obs = None
         self._last_render_wall = None
         self._obs_bounds = None  # flattened observation bounds, built on first use
+        self._action_bounds = None
 
     # ------------------------------------------------------------------ hooks
     def _build(self, options: dict) -> None:
@@ -172,14 +174,17 @@ class ContactEnv(gym.Env):
         if isinstance(space, spaces.Box):
             if a.shape != space.shape:
                 raise ValueError(f"action has shape {a.shape}, expected {space.shape}")
-            bad = ~np.isfinite(a)
-            if bad.any():
+            if not np.isfinite(a).all():
                 raise ValueError(
                     f"action has non-finite entries (NaN or inf) at indices "
-                    f"{np.flatnonzero(bad).tolist()}: {a.tolist()}"
+                    f"{np.flatnonzero(~np.isfinite(a)).tolist()}: {a.tolist()}"
                 )
-            # documented behaviour: actions outside [low, high] are clipped
-            return np.clip(a, space.low, space.high)
+            if self._action_bounds is None:
+                self._action_bounds = (space.low.astype(np.float64), space.high.astype(np.float64))
+            low, high = self._action_bounds
+            # documented behaviour: actions outside [low, high] are clipped (two ufuncs are
+            # several times cheaper than np.clip on a 3-vector)
+            return np.minimum(np.maximum(a, low), high)
         return a
 
     def step(self, action):
@@ -204,7 +209,7 @@ class ContactEnv(gym.Env):
         info = {
             "time": self.world.time,
             "in_contact": bool(in_contact),
-            "contact_force": float(force) if np.isfinite(force) else 0.0,
+            "contact_force": float(force) if math.isfinite(force) else 0.0,
             "is_success": bool(not unstable and self._is_success()),
             "unstable": bool(unstable),
         }
@@ -220,9 +225,12 @@ class ContactEnv(gym.Env):
         if self._obs_bounds is None:
             self._obs_bounds = self._flat_bounds()
         keys, low, high = self._obs_bounds
-        flat = np.concatenate([np.ravel(obs[k]) for k in keys]) if keys else np.ravel(obs)
+        try:
+            flat = np.concatenate([obs[k] for k in keys]) if keys else np.ravel(obs)
+        except ValueError:  # entries that are not 1-D
+            flat = np.concatenate([np.ravel(obs[k]) for k in keys])
         # NaN fails both comparisons, so this also catches non-finite entries
-        return bool(np.all((flat >= low) & (flat <= high)))
+        return bool(((flat >= low) & (flat <= high)).all())
 
     def _flat_bounds(self):
         space = self.observation_space

@@ -38,3 +38,15 @@ def projections_dot(J_phi, J_phi_dot):
     dJ = np.atleast_2d(np.asarray(J_phi_dot, float))
     dJp = pseudo_inverse_dot(J, dJ)
     return dJp, -(dJp @ J + pseudo_inverse(J) @ dJ)
+
+
+_I3 = np.eye(3)
+
+
+def rank1_projections(j):
+    """(J_phi^+, Q) of one constraint row j (n,): J^+ = j^T (j j^T)^-1 (2.20), Q = I - J^+ j
+    (2.19, 2.21). The same floating-point operations as :func:`projections` on ``j[None, :]``
+    (bitwise the same values) without a general matrix inverse: ~2 us instead of ~10."""
+    Jp = j * (1.0 / j.dot(j))
+    eye = _I3 if j.shape[0] == 3 else np.eye(j.shape[0])
+    return Jp, eye - np.multiply.outer(Jp, j)

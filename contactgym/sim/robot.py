@@ -62,8 +62,7 @@ class Robot:
     def state(self) -> tuple[np.ndarray, np.ndarray]:
         """Joint positions and velocities, (n,) each."""
         states = pybullet.getJointStates(self.body, self.joint_ids, physicsClientId=self.cid)
-        q, dq = zip(*[s[:2] for s in states], strict=True)
-        return np.array(q), np.array(dq)
+        return np.array([s[0] for s in states]), np.array([s[1] for s in states])
 
     def set_torques(self, tau) -> None:
         self._torque = [float(t) for t in tau]

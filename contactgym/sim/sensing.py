@@ -57,6 +57,13 @@ class ContactSensor:
             return ContactReading(
                 *(np.copy(v) if isinstance(v, np.ndarray) else v for v in _NO_CONTACT)
             )
+        if len(points) == 1:  # the usual case (a ball tip): plain floats, no accumulation
+            c = points[0]
+            fn, n, f1, d1, f2, d2 = c[9], c[7], c[10], c[11], c[12], c[13]
+            force = np.array([fn * n[i] + f1 * d1[i] + f2 * d2[i] for i in range(3)])
+            return ContactReading(
+                force, max(fn, 0.0), np.array(n), np.array(c[6]), 1, max(0.0, -c[8])
+            )
         force = np.zeros(3)
         normal_sum = np.zeros(3)
         point = np.zeros(3)
