@@ -75,6 +75,8 @@ space (the joint limits at +-0.5 m are never reached from the workspace).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from gymnasium import spaces
 
@@ -156,7 +158,7 @@ class CartesianRegulationEnv(ContactEnv):
             }
         )
         self.robot = None
-        self._log: dict = {}
+        self._rows: list = []
 
     # ------------------------------------------------------------------ options
     @staticmethod
@@ -214,79 +216,119 @@ class CartesianRegulationEnv(ContactEnv):
         return start, goal
 
     # -------------------------------------------------------------------- hooks
+    # The hot path (one call each per control step) works on Python floats for + - * / (the same
+    # IEEE operations as numpy's, without the per-call overhead of ufuncs on 3-vectors) and keeps
+    # numpy where the result depends on the implementation: np.tanh (SIMD, not libm's tanh) and
+    # ndarray.dot (BLAS) for the norms, so every number is bitwise what the vectorised form gave.
     def _build(self, options: dict) -> None:
         start, goal = self._task_points(options)
         self.setpoint = goal
-        self._force = np.zeros(3)
+        m = self.model
+        self._base = np.asarray(m.base_xyz, float).tolist()
+        self._tip = m.tip_offset.tolist()
+        self._limit = self.force_limit.tolist()
+        self._coulomb_gain = -self.coulomb_scale * m.coulomb  # -F_c (scaled), see coulomb_friction
+        self._time_limit = self.duration - 1e-9
+        self._force = [0.0, 0.0, 0.0]
+        self._saturated = False
         # registered before the robot, so Coulomb friction joins the actuator force it re-sends
         self.world.add_pre_step(self._add_coulomb_friction)
         self.robot = Robot(self.world, "drillbot", q0=self.model.ik(start))
-        self._last_position = self._measure(self.robot.state()[0])
-        self._velocity = np.zeros(3)
+        q, dq = self.robot.state()
+        self._dq, self._dq_at = dq, self.world.physics_steps
+        self._last_position = self._measure(q.tolist())
+        self._velocity = [0.0, 0.0, 0.0]
         self._observed_at = self.world.physics_steps
-        self._log = {
-            k: []
-            for k in ("t", "position", "error", "velocity", "velocity_true", "force", "saturated")
-        }
+        #: one tuple per control step: (t, true position, observed velocity, true velocity, force,
+        #: saturated); turned into arrays by :attr:`episode_log`
+        self._rows: list = []
         self._start = start
 
     def coulomb_friction(self, dq) -> np.ndarray:
         """The true smoothed Coulomb force on the carriages, -F_c tanh(q'/v_s) (N)."""
-        m = self.model
-        return -self.coulomb_scale * m.coulomb * np.tanh(np.asarray(dq) / m.coulomb_velocity)
+        return self._coulomb_gain * np.tanh(np.asarray(dq) / self.model.coulomb_velocity)
 
     def _add_coulomb_friction(self) -> None:
-        _, dq = self.robot.state()
-        self.robot.set_torques(self._force + self.coulomb_friction(dq))
+        """World pre-step callback (every physics step): actuator force + Coulomb friction at the
+        current joint velocity. Right after :meth:`_observe` the state it read is still current
+        (no physics step since), so it is reused instead of being queried again."""
+        if self._dq_at == self.world.physics_steps:
+            dq = self._dq
+        else:
+            dq = self.robot.state()[1]
+        friction = self.coulomb_friction(dq).tolist()
+        f = self._force
+        self.robot.set_torques((f[0] + friction[0], f[1] + friction[1], f[2] + friction[2]))
 
     def _apply_action(self, action: np.ndarray) -> None:
-        self._force = np.asarray(action, float) * self.force_limit
-        self._saturated = bool(np.any(np.abs(action) >= 1.0))
+        a = action.tolist()
+        lim = self._limit
+        self._force = [a[0] * lim[0], a[1] * lim[1], a[2] * lim[2]]
+        self._saturated = max(a) >= 1.0 or min(a) <= -1.0  # some |a_i| >= 1 (a is finite)
 
-    def _measure(self, q) -> np.ndarray:
-        if self.encoder_resolution is not None:
-            q = np.round(q / self.encoder_resolution) * self.encoder_resolution
-        return self.model.fk(q)
+    def _measure(self, q: list) -> list:
+        """Encoder reading (quantised joint position, round half to even) -> tip position."""
+        r = self.encoder_resolution
+        if r is not None:
+            q = [round(v / r) * r for v in q]
+        return self._fk(q)
+
+    def _fk(self, q: list) -> list:
+        b, t = self._base, self._tip  # CartesianModel.fk: (base + q) + tip offset
+        return [(b[0] + q[0]) + t[0], (b[1] + q[1]) + t[1], (b[2] + q[2]) + t[2]]
 
     def _observe(self) -> dict:
         q, dq = self.robot.state()
-        position = self._measure(q)
-        if self.world.physics_steps != self._observed_at:
+        steps = self.world.physics_steps
+        self._dq, self._dq_at = dq, steps
+        ql = q.tolist()
+        position = self._measure(ql)
+        if steps != self._observed_at:
             # (backward difference) -> first-order low-pass filter, once per control step
-            raw = (position - self._last_position) / self.settings.control_dt
-            self._velocity = self._velocity + self._alpha * (raw - self._velocity)
+            T, a = self.settings.control_dt, self._alpha
+            self._velocity = [
+                v + a * ((p - p0) / T - v)
+                for v, p, p0 in zip(self._velocity, position, self._last_position, strict=True)
+            ]
             self._last_position = position
-            self._observed_at = self.world.physics_steps
-        velocity = (
-            self.model.jacobian(q) @ dq if self.velocity_source == "exact" else self._velocity
-        )
-        self._true_position, self._true_velocity = self.model.fk(q), self.model.jacobian(q) @ dq
+            self._observed_at = steps
+        # J = I for DRILL-BOT: the tip velocity is the joint velocity
+        self._true_position, self._true_velocity = self._fk(ql), dq.tolist()
+        if self.velocity_source == "exact":
+            self._obs_velocity, velocity = self._true_velocity, dq
+        else:
+            self._obs_velocity, velocity = self._velocity, np.array(self._velocity)
         return {
-            "position": position,
-            "velocity": np.array(velocity, dtype=np.float64),
+            "position": np.array(position),
+            "velocity": velocity,
             "setpoint": self.setpoint.copy(),
             "time": np.array([self.world.time]),
         }
 
     def _after_step(self, obs: dict) -> None:
-        log = self._log
-        log["t"].append(self.world.time)
-        log["position"].append(self._true_position)
-        log["error"].append(self.setpoint - self._true_position)
-        log["velocity"].append(obs["velocity"])
-        log["velocity_true"].append(self._true_velocity)
-        log["force"].append(self._force.copy())
-        log["saturated"].append(self._saturated)
+        self._rows.append(
+            (
+                self.world.time,
+                self._true_position,
+                self._obs_velocity,
+                self._true_velocity,
+                self._force,  # a fresh list each step, never mutated
+                self._saturated,
+            )
+        )
 
     def _reward(self, obs: dict) -> float:
-        err = np.linalg.norm(obs["setpoint"] - obs["position"])
-        return -err / 0.1 - 0.01 * float(np.sum((self._force / self.force_limit) ** 2))
+        e = obs["setpoint"] - obs["position"]
+        f, lim = self._force, self._limit
+        u0, u1, u2 = f[0] / lim[0], f[1] / lim[1], f[2] / lim[2]
+        return -math.sqrt(e.dot(e)) / 0.1 - 0.01 * ((u0 * u0 + u1 * u1) + u2 * u2)
 
     def _task_done(self) -> tuple[bool, bool]:
-        return False, self.world.time >= self.duration - 1e-9
+        return False, self.world.time >= self._time_limit
 
     def _is_success(self) -> bool:
-        return bool(np.linalg.norm(self.setpoint - self._true_position) < self.success_tolerance)
+        e = self.setpoint - np.array(self._true_position)
+        return math.sqrt(e.dot(e)) < self.success_tolerance
 
     def _episode_metrics(self, unstable: bool) -> dict:
         log = self.episode_log
@@ -318,18 +360,30 @@ class CartesianRegulationEnv(ContactEnv):
         """Arrays over the control steps: t (N,), position, error (set-point - tip), velocity
         (observed), velocity_true, force (actuator) (N, 3), saturated (N,), l2_running_mm (N,)
         (eq. 44 as a running value), setpoint (3,), start (3,)."""
-        out = {}
-        for k, v in self._log.items():
-            out[k] = np.asarray(v, dtype=bool if k == "saturated" else float)
-        n = len(out.get("t", []))
-        for k in ("position", "error", "velocity", "velocity_true", "force"):
-            out[k] = out.get(k, np.zeros((0, 3))).reshape(n, 3)
+        rows = self._rows
+        n = len(rows)
+        columns = list(zip(*rows, strict=True)) if n else [()] * 6
+
+        def vectors(i):
+            return np.array(columns[i], dtype=float).reshape(n, 3)
+
+        setpoint = np.asarray(getattr(self, "setpoint", np.zeros(3)), float)
+        position = vectors(1)
+        out = {
+            "t": np.array(columns[0], dtype=float),
+            "position": position,
+            "error": setpoint - position,
+            "velocity": vectors(2),
+            "velocity_true": vectors(3),
+            "force": vectors(4),
+            "saturated": np.array(columns[5], dtype=bool),
+        }
         if n:
             e2 = np.cumsum(np.sum(out["error"] ** 2, axis=1))
             out["l2_running_mm"] = 1e3 * np.sqrt(e2 / np.arange(1, n + 1))  # (44), running
         else:
             out["l2_running_mm"] = np.zeros(0)
-        out["setpoint"] = np.asarray(getattr(self, "setpoint", np.zeros(3)), float)
+        out["setpoint"] = setpoint
         out["start"] = np.asarray(getattr(self, "_start", np.zeros(3)), float)
         return out
 
