@@ -41,8 +41,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..models.arms import CartesianModel
 from .base import Policy, torque_to_action
-from .free_motion import jacobian_transpose_torque, psi
+from .free_motion import cartesian_force, jacobian_transpose_torque, psi
 
 #: axis masses of the DRILL-BOT table (kg) and the design frequency (rad/s) of the default gains
 AXIS_MASS = np.array([20.0, 8.0, 3.0])
@@ -74,12 +75,20 @@ class CartesianRegulator(Policy):
     def _reset(self, context: dict) -> None:
         self.model = context["model"]
         self.limit = np.asarray(context["torque_limit"], float)
+        self._drillbot = _DrillbotTerms(self.model, self.limit)
+        self._axis_gains = None
+
+    def set_gains(self, **gains) -> None:
+        super().set_gains(**gains)
+        self._axis_gains = None  # per-axis copies of the gains, rebuilt at the next act
 
     def _law_options(self) -> dict:
         return {}
 
     def torque(self, obs) -> np.ndarray:
         """The joint torques (carriage forces, N) the law asks for, before the actuator limit."""
+        if self._drillbot.exact:
+            return np.array(self._drillbot_torque(obs))
         x = np.asarray(obs["position"], float)
         q = self.model.ik(x)
         dq = np.linalg.solve(self.model.jacobian(q), np.asarray(obs["velocity"], float))
@@ -98,7 +107,66 @@ class CartesianRegulator(Policy):
         )
 
     def act(self, obs) -> np.ndarray:
-        return torque_to_action(self.torque(obs), self.limit)
+        if not self._drillbot.exact:
+            return torque_to_action(self.torque(obs), self.limit)
+        tau, lim = self._drillbot_torque(obs), self._drillbot.limit
+        # torque_to_action: tau / limit clipped to [-1, 1], as float32
+        return np.array([min(max(tau[i] / lim[i], -1.0), 1.0) for i in range(3)], dtype=np.float32)
+
+    # ------------------------------------------------ the same law in DRILL-BOT's closed form
+    def _drillbot_torque(self, obs) -> list:
+        """jacobian_transpose_torque for DRILL-BOT (J = I, constant g, diagonal D), axis by axis
+        on Python floats: every operation of the generic path in the same order, so the torque is
+        bitwise the same, at a fraction of the cost of numpy calls on 3-vectors."""
+        m = self._drillbot
+        if self._axis_gains is None:
+            self._axis_gains = {k: _per_axis(self.gains[k]) for k in ("kp", "kv")}
+        kp, kv = self._axis_gains["kp"], self._axis_gains["kv"]
+        fs = self.gains["friction_scale"]
+        x = np.asarray(obs["position"], float).tolist()
+        xd = np.asarray(obs["setpoint"], float).tolist()
+        velocity = np.asarray(obs["velocity"], float)
+        v = velocity.tolist()  # q' = J^-1 x' = x'
+        b, t = m.base, m.tip
+        # x~ = x_d - fk(ik(x)): ik(x) = (x - base) - tip, fk(q) = (base + q) + tip
+        err = [xd[i] - ((b[i] + ((x[i] - b[i]) - t[i])) + t[i]) for i in range(3)]
+        if self.law == "pd":
+            force = [kp[i] * err[i] - kv[i] * v[i] for i in range(3)]  # (27)
+        else:
+            force = cartesian_force(
+                np.array(err),
+                velocity,
+                self.gains["kp"],
+                self.gains["kv"],
+                self.law,
+                **self._law_options(),
+            ).tolist()  # (34)
+        tanh = np.tanh(velocity / m.coulomb_velocity).tolist()  # numpy's tanh, as the model's
+        g, d, c = m.gravity, m.damping, m.coulomb
+        # tau = J^T F + g(q) (9), + f_s f^(q') with f^(q') = D q' + F_c tanh(q'/v_s)
+        return [(force[i] + g[i]) + fs * (d[i] * v[i] + c[i] * tanh[i]) for i in range(3)]
+
+
+def _per_axis(gain) -> list:
+    return np.broadcast_to(np.asarray(gain, float), (3,)).tolist()
+
+
+class _DrillbotTerms:
+    """DRILL-BOT's model terms as Python floats when the model is a :class:`CartesianModel` with a
+    diagonal D (``exact``); otherwise the policy takes the generic Jacobian-transpose path."""
+
+    def __init__(self, model, limit):
+        self.exact = isinstance(model, CartesianModel) and np.array_equal(
+            model.D, np.diag(np.diag(model.D))
+        )
+        if self.exact:
+            self.base = np.asarray(model.base_xyz, float).tolist()
+            self.tip = np.asarray(model.tip_offset, float).tolist()
+            self.gravity = model.gravity(np.zeros(3)).tolist()  # constant: (0, 0, m_z g0)
+            self.damping = np.diag(model.D).tolist()
+            self.coulomb = np.asarray(model.coulomb, float).tolist()
+            self.coulomb_velocity = model.coulomb_velocity
+            self.limit = np.asarray(limit, float).tolist()
 
 
 class PascalRegulator(CartesianRegulator):
