@@ -9,9 +9,11 @@ from gymnasium.utils.env_checker import check_env
 
 import contactgym
 from contactgym.controllers import cartesian as cart
+from contactgym.controllers.base import torque_to_action
 from contactgym.controllers.free_motion import (
     FreeMotionLaw,
     cartesian_force,
+    jacobian_transpose_torque,
     psi,
     psi_bound,
     scaled_psi,
@@ -224,6 +226,71 @@ def test_pd_baseline_torque_is_the_law_with_gravity_and_friction_compensation():
     with pytest.raises(ValueError):
         contactgym.make_baseline(env, "pd", friction_scale=3.0)
     env.close()
+
+
+@pytest.mark.parametrize(
+    "name, gains",
+    [
+        ("pd", {}),
+        ("pd", {"kp": (900.0, 300.0, 50.0), "kv": 40.0, "friction_scale": 0.8}),
+        ("pascal", {}),
+        ("pascal_peak_j2", {"velocity_scale": 0.2, "friction_scale": 1.2}),
+        ("pascal_j3", {}),
+    ],
+)
+def test_closed_form_regulator_is_bitwise_the_generic_jacobian_transpose_law(name, gains):
+    """The DRILL-BOT fast path (Python floats, J = I) must give exactly the torque and action of
+    the generic jacobian_transpose_torque path it replaces, also after set_gains."""
+    env = CartesianRegulationEnv(duration=0.05)
+    env.reset(seed=1)
+    policy = contactgym.make_baseline(env, name)
+    policy.reset()
+    rng = np.random.default_rng(7)
+    m = env.model
+    for k in range(30):
+        if k == 10:
+            policy.set_gains(**gains)
+        obs = {
+            "position": rng.uniform(-0.3, 0.3, 3),
+            "velocity": rng.normal(0.0, 0.05, 3) * rng.choice([1e-4, 1e-2, 1.0]),
+            "setpoint": rng.uniform(-0.3, 0.3, 3),
+            "time": np.zeros(1),
+        }
+        q = m.ik(obs["position"])
+        g = policy.gains
+        tau = jacobian_transpose_torque(
+            m,
+            q,
+            np.linalg.solve(m.jacobian(q), obs["velocity"]),
+            obs["setpoint"],
+            g["kp"],
+            g["kv"],
+            policy.law,
+            friction_compensation=True,
+            friction_scale=g["friction_scale"],
+            **policy._law_options(),
+        )
+        np.testing.assert_array_equal(policy.torque(obs), tau)
+        action = policy(obs)
+        assert action.dtype == np.float32
+        np.testing.assert_array_equal(action, torque_to_action(tau, m.torque_limit))
+    env.close()
+
+
+def test_coulomb_friction_uses_the_joint_velocity_of_every_physics_step():
+    """The pre-step callback reuses the state _observe read only while it is current: two
+    physics steps per control step must give bitwise the physics of one (holding the action)."""
+    a = np.array([0.02, -0.01, 0.005], dtype=np.float32)
+    options = {"start": [0.0, 0.0, 0.0], "setpoint": [0.1, 0.1, 0.1]}
+    runs = []
+    for spc in (1, 2):
+        env = CartesianRegulationEnv(
+            velocity="exact", duration=0.04, physics={"steps_per_control": spc}
+        )
+        env.reset(options=options)
+        runs.append(np.array([env.step(a)[0]["velocity"] for _ in range(40 // spc)]))
+        env.close()
+    np.testing.assert_array_equal(runs[0][1::2], runs[1])
 
 
 @pytest.mark.parametrize("name", ["pd", "pascal"])

@@ -43,7 +43,7 @@ import numpy as np
 
 from ..models.arms import CartesianModel
 from .base import Policy, torque_to_action
-from .free_motion import cartesian_force, jacobian_transpose_torque, psi
+from .free_motion import jacobian_transpose_torque, psi
 
 #: axis masses of the DRILL-BOT table (kg) and the design frequency (rad/s) of the default gains
 AXIS_MASS = np.array([20.0, 8.0, 3.0])
@@ -133,14 +133,13 @@ class CartesianRegulator(Policy):
         if self.law == "pd":
             force = [kp[i] * err[i] - kv[i] * v[i] for i in range(3)]  # (27)
         else:
-            force = cartesian_force(
-                np.array(err),
-                velocity,
-                self.gains["kp"],
-                self.gains["kv"],
-                self.law,
-                **self._law_options(),
-            ).tolist()  # (34)
+            o = self._law_options()  # units validated by gain_ranges (positive, finite)
+            lp, lv, j = o["position_scale"], o["velocity_scale"], o["j"]
+            # (34): K_p l_p psi(x~ / l_p) - K_v l_v psi(x' / l_v), as cartesian_force computes it
+            force = (
+                self.gains["kp"] * (lp * psi(np.array(err) / lp, j))
+                - self.gains["kv"] * (lv * psi(velocity / lv, j))
+            ).tolist()
         tanh = np.tanh(velocity / m.coulomb_velocity).tolist()  # numpy's tanh, as the model's
         g, d, c = m.gravity, m.damping, m.coulomb
         # tau = J^T F + g(q) (9), + f_s f^(q') with f^(q') = D q' + F_c tanh(q'/v_s)

@@ -228,14 +228,15 @@ class CartesianRegulationEnv(ContactEnv):
         self._tip = m.tip_offset.tolist()
         self._limit = self.force_limit.tolist()
         self._coulomb_gain = -self.coulomb_scale * m.coulomb  # -F_c (scaled), see coulomb_friction
+        self._coulomb_velocity = m.coulomb_velocity
         self._time_limit = self.duration - 1e-9
         self._force = [0.0, 0.0, 0.0]
         self._saturated = False
         # registered before the robot, so Coulomb friction joins the actuator force it re-sends
         self.world.add_pre_step(self._add_coulomb_friction)
         self.robot = Robot(self.world, "drillbot", q0=self.model.ik(start))
-        q, dq = self.robot.state()
-        self._dq, self._dq_at = dq, self.world.physics_steps
+        q, _ = self.robot.state()
+        self._dq = None  # joint velocity _observe read, for the next pre-step callback only
         self._last_position = self._measure(q.tolist())
         self._velocity = [0.0, 0.0, 0.0]
         self._observed_at = self.world.physics_steps
@@ -246,17 +247,18 @@ class CartesianRegulationEnv(ContactEnv):
 
     def coulomb_friction(self, dq) -> np.ndarray:
         """The true smoothed Coulomb force on the carriages, -F_c tanh(q'/v_s) (N)."""
-        return self._coulomb_gain * np.tanh(np.asarray(dq) / self.model.coulomb_velocity)
+        return self._coulomb_gain * np.tanh(np.asarray(dq) / self._coulomb_velocity)
 
     def _add_coulomb_friction(self) -> None:
         """World pre-step callback (every physics step): actuator force + Coulomb friction at the
-        current joint velocity. Right after :meth:`_observe` the state it read is still current
-        (no physics step since), so it is reused instead of being queried again."""
-        if self._dq_at == self.world.physics_steps:
-            dq = self._dq
-        else:
+        current joint velocity. The first physics step after :meth:`_observe` reuses the state it
+        read (still current); the others (``steps_per_control > 1``, raw stepping) query it."""
+        dq = self._dq
+        if dq is None:
             dq = self.robot.state()[1]
-        friction = self.coulomb_friction(dq).tolist()
+        else:
+            self._dq = None
+        friction = (self._coulomb_gain * np.tanh(dq / self._coulomb_velocity)).tolist()
         f = self._force
         self.robot.set_torques((f[0] + friction[0], f[1] + friction[1], f[2] + friction[2]))
 
@@ -280,7 +282,7 @@ class CartesianRegulationEnv(ContactEnv):
     def _observe(self) -> dict:
         q, dq = self.robot.state()
         steps = self.world.physics_steps
-        self._dq, self._dq_at = dq, steps
+        self._dq = dq
         ql = q.tolist()
         position = self._measure(ql)
         if steps != self._observed_at:
