@@ -109,19 +109,28 @@ class CartesianRegulator(Policy):
     def act(self, obs) -> np.ndarray:
         if not self._drillbot.exact:
             return torque_to_action(self.torque(obs), self.limit)
-        tau, lim = self._drillbot_torque(obs), self._drillbot.limit
+        t0, t1, t2 = self._drillbot_torque(obs)
+        l0, l1, l2 = self._drillbot.limit
         # torque_to_action: tau / limit clipped to [-1, 1], as float32
-        return np.array([min(max(tau[i] / lim[i], -1.0), 1.0) for i in range(3)], dtype=np.float32)
+        return np.array(
+            [
+                min(max(t0 / l0, -1.0), 1.0),
+                min(max(t1 / l1, -1.0), 1.0),
+                min(max(t2 / l2, -1.0), 1.0),
+            ],
+            dtype=np.float32,
+        )
 
     # ------------------------------------------------ the same law in DRILL-BOT's closed form
     def _drillbot_torque(self, obs) -> list:
         """jacobian_transpose_torque for DRILL-BOT (J = I, constant g, diagonal D), axis by axis
-        on Python floats: every operation of the generic path in the same order, so the torque is
+        on Python floats (written out per axis: a list comprehension costs more than the
+        arithmetic): every operation of the generic path in the same order, so the torque is
         bitwise the same, at a fraction of the cost of numpy calls on 3-vectors."""
         m = self._drillbot
         if self._axis_gains is None:
-            self._axis_gains = {k: _per_axis(self.gains[k]) for k in ("kp", "kv")}
-        kp, kv = self._axis_gains["kp"], self._axis_gains["kv"]
+            self._axis_gains = (_per_axis(self.gains["kp"]), _per_axis(self.gains["kv"]))
+        kp, kv = self._axis_gains
         fs = self.gains["friction_scale"]
         x = np.asarray(obs["position"], float).tolist()
         xd = np.asarray(obs["setpoint"], float).tolist()
@@ -129,21 +138,32 @@ class CartesianRegulator(Policy):
         v = velocity.tolist()  # q' = J^-1 x' = x'
         b, t = m.base, m.tip
         # x~ = x_d - fk(ik(x)): ik(x) = (x - base) - tip, fk(q) = (base + q) + tip
-        err = [xd[i] - ((b[i] + ((x[i] - b[i]) - t[i])) + t[i]) for i in range(3)]
+        e0 = xd[0] - ((b[0] + ((x[0] - b[0]) - t[0])) + t[0])
+        e1 = xd[1] - ((b[1] + ((x[1] - b[1]) - t[1])) + t[1])
+        e2 = xd[2] - ((b[2] + ((x[2] - b[2]) - t[2])) + t[2])
         if self.law == "pd":
-            force = [kp[i] * err[i] - kv[i] * v[i] for i in range(3)]  # (27)
+            # (27)
+            f0, f1, f2 = (
+                kp[0] * e0 - kv[0] * v[0],
+                kp[1] * e1 - kv[1] * v[1],
+                kp[2] * e2 - kv[2] * v[2],
+            )
         else:
             o = self._law_options()  # units validated by gain_ranges (positive, finite)
             lp, lv, j = o["position_scale"], o["velocity_scale"], o["j"]
             # (34): K_p l_p psi(x~ / l_p) - K_v l_v psi(x' / l_v), as cartesian_force computes it
-            force = (
-                self.gains["kp"] * (lp * psi(np.array(err) / lp, j))
+            f0, f1, f2 = (
+                self.gains["kp"] * (lp * psi(np.array([e0, e1, e2]) / lp, j))
                 - self.gains["kv"] * (lv * psi(velocity / lv, j))
             ).tolist()
-        tanh = np.tanh(velocity / m.coulomb_velocity).tolist()  # numpy's tanh, as the model's
+        th = np.tanh(velocity / m.coulomb_velocity).tolist()  # numpy's tanh, as the model's
         g, d, c = m.gravity, m.damping, m.coulomb
         # tau = J^T F + g(q) (9), + f_s f^(q') with f^(q') = D q' + F_c tanh(q'/v_s)
-        return [(force[i] + g[i]) + fs * (d[i] * v[i] + c[i] * tanh[i]) for i in range(3)]
+        return [
+            (f0 + g[0]) + fs * (d[0] * v[0] + c[0] * th[0]),
+            (f1 + g[1]) + fs * (d[1] * v[1] + c[1] * th[1]),
+            (f2 + g[2]) + fs * (d[2] * v[2] + c[2] * th[2]),
+        ]
 
 
 def _per_axis(gain) -> list:

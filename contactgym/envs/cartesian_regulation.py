@@ -272,7 +272,7 @@ class CartesianRegulationEnv(ContactEnv):
         """Encoder reading (quantised joint position, round half to even) -> tip position."""
         r = self.encoder_resolution
         if r is not None:
-            q = [round(v / r) * r for v in q]
+            q = [round(q[0] / r) * r, round(q[1] / r) * r, round(q[2] / r) * r]
         return self._fk(q)
 
     def _fk(self, q: list) -> list:
@@ -287,10 +287,11 @@ class CartesianRegulationEnv(ContactEnv):
         position = self._measure(ql)
         if steps != self._observed_at:
             # (backward difference) -> first-order low-pass filter, once per control step
-            T, a = self.settings.control_dt, self._alpha
+            T, a, v, p0 = self.settings.control_dt, self._alpha, self._velocity, self._last_position
             self._velocity = [
-                v + a * ((p - p0) / T - v)
-                for v, p, p0 in zip(self._velocity, position, self._last_position, strict=True)
+                v[0] + a * ((position[0] - p0[0]) / T - v[0]),
+                v[1] + a * ((position[1] - p0[1]) / T - v[1]),
+                v[2] + a * ((position[2] - p0[2]) / T - v[2]),
             ]
             self._last_position = position
             self._observed_at = steps
