@@ -7,7 +7,11 @@ x~ = x_d - x, psi(x) = tanh(x) (1 + tanh^{2j} x)^{1/(2j)} (:mod:`.free_motion`),
 plus smoothed-Coulomb friction model of the robot table (spec A18), evaluated at the observed
 velocity. The laws are written in joint space with J^T (the paper's (27) mixes spaces, spec
 002.2); for DRILL-BOT J = I. The policy reads the observation (measured tip position and velocity,
-set-point) and the model in ``env.controller_context()`` only.
+set-point) and the model in ``env.controller_context()`` only. With DRILL-BOT's model
+(:class:`~contactgym.models.arms.CartesianModel`: J = I, constant g, diagonal D) the policy
+evaluates the same law axis by axis on Python floats, in the generic path's order of
+operations, so its torques are bitwise those of ``jacobian_transpose_torque`` (tested) at a
+fraction of the cost; any other model takes the generic path.
 
 Gains (how they were chosen):
 
