@@ -277,6 +277,24 @@ def test_closed_form_regulator_is_bitwise_the_generic_jacobian_transpose_law(nam
     env.close()
 
 
+def test_mutating_the_observation_does_not_touch_the_physics():
+    a = np.array([0.02, -0.01, 0.005], dtype=np.float32)
+    runs = []
+    for vandal in (False, True):
+        env = CartesianRegulationEnv(velocity="exact", duration=0.02)
+        obs, _ = env.reset(seed=3)
+        positions = []
+        for _ in range(20):
+            if vandal:
+                for v in obs.values():
+                    v[:] = 7.0
+            obs, *_ = env.step(a)
+            positions.append(env.robot.state()[0])
+        runs.append(np.array(positions))
+        env.close()
+    np.testing.assert_array_equal(runs[0], runs[1])
+
+
 def test_coulomb_friction_uses_the_joint_velocity_of_every_physics_step():
     """The pre-step callback reuses the state _observe read only while it is current: two
     physics steps per control step must give bitwise the physics of one (holding the action)."""

@@ -297,13 +297,13 @@ class CartesianRegulationEnv(ContactEnv):
             self._observed_at = steps
         # J = I for DRILL-BOT: the tip velocity is the joint velocity
         self._true_position, self._true_velocity = self._fk(ql), dq.tolist()
-        if self.velocity_source == "exact":
-            self._obs_velocity, velocity = self._true_velocity, dq
-        else:
-            self._obs_velocity, velocity = self._velocity, np.array(self._velocity)
+        # obs gets fresh arrays: dq itself is kept for the next pre-step callback
+        self._obs_velocity = (
+            self._true_velocity if self.velocity_source == "exact" else self._velocity
+        )
         return {
             "position": np.array(position),
-            "velocity": velocity,
+            "velocity": np.array(self._obs_velocity),
             "setpoint": self.setpoint.copy(),
             "time": np.array([self.world.time]),
         }
