@@ -66,8 +66,9 @@ masses diag(20, 8, 3) kg (carriages 12, 5, 3 kg), viscous friction diag(20, 15, 
 URDF joint damping (applied by PyBullet as -D q'). The smoothed Coulomb friction
 -diag(5, 4, 3) tanh(q'/0.001) N is not in the URDF: the env adds it to the actuator force in a
 World pre-step callback, registered before the robot's own torque callback, so it is evaluated
-from the joint velocity at the start of every physics step. No contact: the robot moves in free
-space (the joint limits at +-0.5 m are never reached from the workspace).
+from the joint velocity at the start of every physics step (for the first physics step of a
+control step, the joint state read for the last observation, which is still current). No contact:
+the robot moves in free space (the joint limits at +-0.5 m are never reached from the workspace).
 
 ## Version History
 * v0: initial version.
@@ -159,6 +160,14 @@ class CartesianRegulationEnv(ContactEnv):
         )
         self.robot = None
         self._rows: list = []
+        # constants of the hot path (Python floats: see the note above _build)
+        m = self.model
+        self._base = np.asarray(m.base_xyz, float).tolist()
+        self._tip = m.tip_offset.tolist()
+        self._limit = self.force_limit.tolist()
+        self._coulomb_gain = -self.coulomb_scale * m.coulomb  # -F_c (scaled), see coulomb_friction
+        self._coulomb_velocity = m.coulomb_velocity
+        self._time_limit = self.duration - 1e-9
 
     # ------------------------------------------------------------------ options
     @staticmethod
@@ -223,13 +232,6 @@ class CartesianRegulationEnv(ContactEnv):
     def _build(self, options: dict) -> None:
         start, goal = self._task_points(options)
         self.setpoint = goal
-        m = self.model
-        self._base = np.asarray(m.base_xyz, float).tolist()
-        self._tip = m.tip_offset.tolist()
-        self._limit = self.force_limit.tolist()
-        self._coulomb_gain = -self.coulomb_scale * m.coulomb  # -F_c (scaled), see coulomb_friction
-        self._coulomb_velocity = m.coulomb_velocity
-        self._time_limit = self.duration - 1e-9
         self._force = [0.0, 0.0, 0.0]
         self._saturated = False
         # registered before the robot, so Coulomb friction joins the actuator force it re-sends
