@@ -67,7 +67,8 @@ URDF joint damping (applied by PyBullet as -D q'). The smoothed Coulomb friction
 -diag(5, 4, 3) tanh(q'/0.001) N is not in the URDF: the env adds it to the actuator force in a
 World pre-step callback, registered before the robot's own torque callback, so it is evaluated
 from the joint velocity at the start of every physics step (for the first physics step of a
-control step, the joint state read for the last observation, which is still current). No contact:
+control step, the joint state read for the last observation, which is still current unless the
+simulator's state is changed behind the env's back). No contact:
 the robot moves in free space (the joint limits at +-0.5 m are never reached from the workspace).
 
 ## Version History
@@ -274,7 +275,10 @@ class CartesianRegulationEnv(ContactEnv):
         """Encoder reading (quantised joint position, round half to even) -> tip position."""
         r = self.encoder_resolution
         if r is not None:
-            q = [round(q[0] / r) * r, round(q[1] / r) * r, round(q[2] / r) * r]
+            try:
+                q = [round(q[0] / r) * r, round(q[1] / r) * r, round(q[2] / r) * r]
+            except (ValueError, OverflowError):  # NaN/inf of a blown-up state: numpy passes them
+                q = (np.round(np.array(q) / r) * r).tolist()
         return self._fk(q)
 
     def _fk(self, q: list) -> list:
