@@ -7,7 +7,11 @@ x~ = x_d - x, psi(x) = tanh(x) (1 + tanh^{2j} x)^{1/(2j)} (:mod:`.free_motion`),
 plus smoothed-Coulomb friction model of the robot table (spec A18), evaluated at the observed
 velocity. The laws are written in joint space with J^T (the paper's (27) mixes spaces, spec
 002.2); for DRILL-BOT J = I. The policy reads the observation (measured tip position and velocity,
-set-point) and the model in ``env.controller_context()`` only.
+set-point) and the model in ``env.controller_context()`` only. With DRILL-BOT's model
+(:class:`~contactgym.models.arms.CartesianModel`: J = I, constant g, diagonal D) the policy
+evaluates the same law axis by axis on Python floats, in the generic path's order of
+operations, so its torques are bitwise those of ``jacobian_transpose_torque`` (tested) at a
+fraction of the cost; any other model takes the generic path.
 
 Gains (how they were chosen):
 
@@ -41,6 +45,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..models.arms import CartesianModel
 from .base import Policy, torque_to_action
 from .free_motion import jacobian_transpose_torque, psi
 
@@ -74,12 +79,20 @@ class CartesianRegulator(Policy):
     def _reset(self, context: dict) -> None:
         self.model = context["model"]
         self.limit = np.asarray(context["torque_limit"], float)
+        self._drillbot = _DrillbotTerms(self.model, self.limit)
+        self._axis_gains = None
+
+    def set_gains(self, **gains) -> None:
+        super().set_gains(**gains)
+        self._axis_gains = None  # per-axis copies of the gains, rebuilt at the next act
 
     def _law_options(self) -> dict:
         return {}
 
     def torque(self, obs) -> np.ndarray:
         """The joint torques (carriage forces, N) the law asks for, before the actuator limit."""
+        if self._drillbot.exact:
+            return np.array(self._drillbot_torque(obs))
         x = np.asarray(obs["position"], float)
         q = self.model.ik(x)
         dq = np.linalg.solve(self.model.jacobian(q), np.asarray(obs["velocity"], float))
@@ -98,7 +111,85 @@ class CartesianRegulator(Policy):
         )
 
     def act(self, obs) -> np.ndarray:
-        return torque_to_action(self.torque(obs), self.limit)
+        if not self._drillbot.exact:
+            return torque_to_action(self.torque(obs), self.limit)
+        t0, t1, t2 = self._drillbot_torque(obs)
+        l0, l1, l2 = self._drillbot.limit
+        # torque_to_action: tau / limit clipped to [-1, 1], as float32
+        return np.array(
+            [
+                min(max(t0 / l0, -1.0), 1.0),
+                min(max(t1 / l1, -1.0), 1.0),
+                min(max(t2 / l2, -1.0), 1.0),
+            ],
+            dtype=np.float32,
+        )
+
+    # ------------------------------------------------ the same law in DRILL-BOT's closed form
+    def _drillbot_torque(self, obs) -> list:
+        """jacobian_transpose_torque for DRILL-BOT (J = I, constant g, diagonal D), axis by axis
+        on Python floats (written out per axis: a list comprehension costs more than the
+        arithmetic): every operation of the generic path in the same order, so the torque is
+        bitwise the same, at a fraction of the cost of numpy calls on 3-vectors."""
+        m = self._drillbot
+        if self._axis_gains is None:
+            self._axis_gains = (_per_axis(self.gains["kp"]), _per_axis(self.gains["kv"]))
+        kp, kv = self._axis_gains
+        fs = self.gains["friction_scale"]
+        x = np.asarray(obs["position"], float).tolist()
+        xd = np.asarray(obs["setpoint"], float).tolist()
+        velocity = np.asarray(obs["velocity"], float)
+        v = velocity.tolist()  # q' = J^-1 x' = x'
+        b, t = m.base, m.tip
+        # x~ = x_d - fk(ik(x)): ik(x) = (x - base) - tip, fk(q) = (base + q) + tip
+        e0 = xd[0] - ((b[0] + ((x[0] - b[0]) - t[0])) + t[0])
+        e1 = xd[1] - ((b[1] + ((x[1] - b[1]) - t[1])) + t[1])
+        e2 = xd[2] - ((b[2] + ((x[2] - b[2]) - t[2])) + t[2])
+        if self.law == "pd":
+            # (27)
+            f0, f1, f2 = (
+                kp[0] * e0 - kv[0] * v[0],
+                kp[1] * e1 - kv[1] * v[1],
+                kp[2] * e2 - kv[2] * v[2],
+            )
+        else:
+            o = self._law_options()  # units validated by gain_ranges (positive, finite)
+            lp, lv, j = o["position_scale"], o["velocity_scale"], o["j"]
+            # (34): K_p l_p psi(x~ / l_p) - K_v l_v psi(x' / l_v), as cartesian_force computes it
+            f0, f1, f2 = (
+                self.gains["kp"] * (lp * psi(np.array([e0, e1, e2]) / lp, j))
+                - self.gains["kv"] * (lv * psi(velocity / lv, j))
+            ).tolist()
+        th = np.tanh(velocity / m.coulomb_velocity).tolist()  # numpy's tanh, as the model's
+        g, d, c = m.gravity, m.damping, m.coulomb
+        # tau = J^T F + g(q) (9), + f_s f^(q') with f^(q') = D q' + F_c tanh(q'/v_s)
+        return [
+            (f0 + g[0]) + fs * (d[0] * v[0] + c[0] * th[0]),
+            (f1 + g[1]) + fs * (d[1] * v[1] + c[1] * th[1]),
+            (f2 + g[2]) + fs * (d[2] * v[2] + c[2] * th[2]),
+        ]
+
+
+def _per_axis(gain) -> list:
+    return np.broadcast_to(np.asarray(gain, float), (3,)).tolist()
+
+
+class _DrillbotTerms:
+    """DRILL-BOT's model terms as Python floats when the model is a :class:`CartesianModel` with a
+    diagonal D (``exact``); otherwise the policy takes the generic Jacobian-transpose path."""
+
+    def __init__(self, model, limit):
+        self.exact = isinstance(model, CartesianModel) and np.array_equal(
+            model.D, np.diag(np.diag(model.D))
+        )
+        if self.exact:
+            self.base = np.asarray(model.base_xyz, float).tolist()
+            self.tip = np.asarray(model.tip_offset, float).tolist()
+            self.gravity = model.gravity(np.zeros(3)).tolist()  # constant: (0, 0, m_z g0)
+            self.damping = np.diag(model.D).tolist()
+            self.coulomb = np.asarray(model.coulomb, float).tolist()
+            self.coulomb_velocity = model.coulomb_velocity
+            self.limit = np.asarray(limit, float).tolist()
 
 
 class PascalRegulator(CartesianRegulator):
