@@ -136,12 +136,20 @@ def test_mapping_round_trip():
     env.close()
 
 
-def test_slave_reaches_the_sphere_top():
+def test_slave_starts_resting_on_the_sphere_top():
+    """The tip starts at the sphere top, at Bullet's slop depth: the rigid contact holds it from
+    the first step (no free fall through the slop and no landing impact)."""
     env = TeleoperationEnv(duration=0.01)
-    env.reset(seed=0)
+    obs, _ = env.reset(seed=0)
+    slop = env.settings.contact_slop
     q_s = env.slave.state()[0]
-    np.testing.assert_allclose(env.kin_s.fk(q_s), [0.45, 0.0, 0.25], atol=1e-9)
-    assert abs(env.surface.phi(env.kin_s.fk(q_s))) < 1e-9
+    np.testing.assert_allclose(env.kin_s.fk(q_s), [0.45, 0.0, 0.25 - slop], atol=1e-12)
+    assert env.surface.phi(env.kin_s.fk(q_s)) == pytest.approx(-slop, abs=1e-9)
+    m = env.slave_model
+    push = 20.0
+    tau = m.gravity(q_s) - m.jacobian(q_s).T[:, 2] * push
+    obs, _, _, _, info = env.step(tau / m.torque_limit)
+    assert info["in_contact"] and info["contact_force"] == pytest.approx(push, rel=0.02)
     env.close()
 
 

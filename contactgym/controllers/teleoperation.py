@@ -79,11 +79,9 @@ class SlaveLaw:
         self.had_contact = False
 
     def _preload(self, q, J_phi) -> None:
+        # only the normal part: k_Fs dF_s = (J_phi J_phi^T)^-1 J_phi g(q0)
         grav = self.model.gravity(q)
-        _, P, Q = projections(J_phi)
-        self.int_q = -(Q @ grav) / self.g["k_is"]
-        a = float(np.linalg.solve(J_phi @ J_phi.T, J_phi @ grav)[0])
-        self.dF = a / self.g["k_Fs"]
+        self.dF = float(J_phi[0] @ grav) / float(J_phi[0] @ J_phi[0]) / self.g["k_Fs"]
         self.loaded = True
 
     def torque(self, q, dq, force, x_ref, dx_ref, lam_ref) -> np.ndarray:
@@ -128,15 +126,23 @@ class SlaveLaw:
         return tau
 
 
-#: Published slave gains (the thesis gives none, spec 7.15). How they were chosen: k_ps and k_is
-#: as stiff as the 1 ms sample allows with margin (k_ps T^2/H_33 ~ 0.01), k_ps^2 >= 4 k_vs k_is
-#: (Theorem 4.1, A.75) for every k_vs used, so k_vs <= 200; k_Fs = 30 1/s gives a 33 ms force
-#: filter (A.24); k_vs = 60 sits mid-way in the range where the S3 run keeps contact for 15 s
-#: (k_vs = 150 loses it from ~7 s on, 200 from ~2 s). Short sweeps in the report's history.
+#: Published slave gains (the thesis gives none, spec 7.15), chosen for the spatial A465 table with
+#: the reflected motor inertia lumped into the links (tangent-space inertia 1.6-5.8 kg m^2 on the
+#: S3 path, H_33 = 1.85 kg m^2):
+#: - k_ps as stiff as the 1 ms sample allows with margin, k_ps T^2 / H_33 ~ 0.01 -> 16000;
+#: - k_is from the Routh-Hurwitz bound of the tangent loop H s^3 + (k_vs + d) s^2 + k_ps s + k_is
+#:   at the lowest k_vs of the trade-off runs (10, joint damping d = 5 on the waist):
+#:   k_is < (k_vs + d) k_ps / H_max = 41000; 12000 keeps a factor 3.5 (the earlier 20000 with
+#:   k_ps = 4000 made the k_vs = 10 run diverge at 13 s with this inertia);
+#: - Theorem 4.1 (A.75): k_ps^2 >= 4 k_vs k_is for every k_vs used (k_vs <= 5000);
+#: - k_Fs = 30 1/s, a 33 ms force filter (A.24); k_vs = 60 mid-way between the trade-off runs.
+#: Only the normal integrator is pre-loaded (see :class:`SlaveLaw`), so the tangent PID meets the
+#: ~3 N m tangential gravity torque at the sphere top as the thesis's law does; that start is the
+#: transient in which the k_vs trade-off shows. Short sweeps in the report's history.
 SLAVE_GAINS = {
-    "k_ps": 4000.0,
+    "k_ps": 16000.0,
     "k_vs": 60.0,
-    "k_is": 20000.0,
+    "k_is": 12000.0,
     "k_Fs": 30.0,
     "recovery_kp": 2000.0,
     "recovery_kv": 60.0,
@@ -245,13 +251,13 @@ class HumanIntent:
 
 
 #: Master-side gains: human model (4.8), master law (4.15), virtual force (4.7); none is in the
-#: thesis. Only ratios matter in the reduced loop: k_ph/k_vh = 40 1/s and k_ih/k_vh = 200 1/s^2
-#: (A.80, stable for any positive values); force filter rate (k_Fiv + k_Fih)/(k_pv + k_fh) =
-#: 36 1/s (A.87). k_pv = 0.1 << k_fh: lambda_v* leans on the operator's smooth command; k_pv = 1
-#: fed the measured slave force straight back into the master's normal motion, whose Cartesian
-#: image J_m J_phiv^+ is not normal, and the loop chattered (contact lost). zeta = 1 and
-#: w_n = 6000 rad/s: virtual stiffness w_n^2 tau = 3.6e4 (kinematic units), i.e. 0.28 mm of
-#: master normal motion per 10 N (w_n = 2500: 1.9 mm; 1e4: 0.17 mm).
+#: thesis. In ``operator="human"`` only ratios matter in the reduced loop: k_ph/k_vh = 40 1/s and
+#: k_ih/k_vh = 200 1/s^2 (A.80, stable for any positive values); force filter rate
+#: (k_Fiv + k_Fih)/(k_pv + k_fh) = 36 1/s (A.87). k_pv = 0.1 << k_fh: lambda_v* leans on the
+#: operator's smooth command; k_pv = 1 fed the measured slave force straight back into the master's
+#: normal motion, whose Cartesian image J_m J_phiv^+ is not normal, and the loop chattered (contact
+#: lost). zeta = 1 and w_n = 6000 rad/s: virtual stiffness w_n^2 tau = 3.6e4 (kinematic units),
+#: i.e. 0.28 mm of master normal motion per 10 N (w_n = 2500: 1.9 mm; 1e4: 0.17 mm).
 MASTER_GAINS = {
     "k_vh": 1.0,
     "k_ph": 40.0,
@@ -263,6 +269,19 @@ MASTER_GAINS = {
     "zeta": 1.0,
     "omega_n": 6000.0,
 }
+
+#: Master gains for ``operator="agent"``, where (4.15)'s force term is a real force on the 60 g
+#: master (N per unit of lambda) and the operator's policy closes the loop. An operator that only
+#: holds a position leaves the master's normal motion to that term, which settles where
+#: lambda_v = lambda_s: the master then yields 1/(w_n^2 tau) per N of slave force, part of it
+#: tangential (the master's Cartesian mobility is not isotropic), and the slave turns tangential
+#: reference motion back into normal force (the Euclidean Q_s leaks the heavy slave's tangential
+#: torques into lambda_s). The loop gain scales with 1/w_n^2: with w_n = 6000 it is above 1 for the
+#: heavy A465 (contact lost within 0.05 s with the scripted operator and the human model, whatever
+#: k_pv, k_Fiv); w_n = 2e4 (2.5 um/N) is stable. k_pv = 0.01 keeps the master's virtual wall
+#: k_pv w_n^2 tau = 4000 N/m resolvable at 1 ms (w T ~ 0.26 for the master's 0.06 kg), k_Fiv = 1
+#: (integral time 10 ms). The human-model gains are unused in this mode.
+AGENT_MASTER_GAINS = {**MASTER_GAINS, "k_pv": 0.01, "k_Fiv": 1.0, "omega_n": 20000.0}
 
 
 class MasterSide:

@@ -118,6 +118,7 @@ import numpy as np
 from gymnasium import spaces
 
 from ..controllers.teleoperation import (
+    AGENT_MASTER_GAINS,
     MASTER_GAINS,
     SLAVE_GAINS,
     HumanIntent,
@@ -236,7 +237,8 @@ class TeleoperationEnv(ContactEnv):
         if not (np.isfinite(workspace_scale) and workspace_scale > 0):
             raise ValueError(f"workspace_scale must be positive, got {workspace_scale!r}")
         self.workspace_scale = float(workspace_scale)
-        self.master_gains = self._merge(MASTER_GAINS, master_gains, "master_gains")
+        master_defaults = MASTER_GAINS if operator == "human" else AGENT_MASTER_GAINS
+        self.master_gains = self._merge(master_defaults, master_gains, "master_gains")
         self.slave_gains = self._merge(SLAVE_GAINS, slave_gains, "slave_gains")
 
         self.slave_model = AnthropomorphicModel(spatial_a465_spec(), base_xyz=SLAVE_BASE)
@@ -288,7 +290,9 @@ class TeleoperationEnv(ContactEnv):
         self.map = WorkspaceMap(self.master_neutral, self.start_point, self.workspace_scale)
 
         w = self.world
-        q_s0 = self.slave_model.ik(self.start_point)
+        # the tip rests at Bullet's slop depth, where a rigid contact is at equilibrium
+        rest = self.start_point - self.settings.contact_slop * np.array([0.0, 0.0, 1.0])
+        q_s0 = self.slave_model.ik(rest)
         q_m0 = self.master_model.ik(self.master_neutral)
         self.slave = Robot(w, "a465_spatial", SLAVE_BASE, q0=q_s0)
         self.master = Robot(w, "haptic_master", MASTER_BASE, q0=q_m0)
