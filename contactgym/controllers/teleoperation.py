@@ -41,13 +41,16 @@ class SlaveLaw:
     measured point (thesis 3.2 algorithm, spec section 3.2), q_ds = IK_s of it, and
     dq_ds = J_s^-1 (I - n n^T) dx_ref.
 
-    The integrators are pre-loaded at the first contact sample so that the initial torque holds
-    the arm against gravity (spec section 8: with tau(0) = 0 gravity would load the surface):
-    -Q k_is int q~ = Q g(q0) and k_Fs dF_s = (J_phi J_phi^T)^-1 J_phi g(q0). The law itself has
-    no gravity term, as in the thesis. Without contact the foundation's :class:`FreeMotionLaw`
-    drives the tip back to the last contact point pushed ``recovery_depth`` into the surface;
-    the contact counts as lost after ``loss_samples`` samples without force (the first sample
-    after reset never has one: Bullet creates the contact point in that step).
+    The force integrator is pre-loaded at the first sample so that the initial torque holds the
+    normal part of gravity (spec section 8: with tau(0) = 0 gravity would load the surface):
+    k_Fs dF_s = (J_phi J_phi^T)^-1 J_phi g(q0). The tangent integrator starts at zero, as in the
+    thesis: the tangent PID takes up the small tangential gravity torque (~3 N m at the sphere
+    top) in a short position transient, where the k_vs trade-off shows (pre-loading it too left
+    no transient to trade). The law itself has no gravity term, as in the thesis. Without
+    contact the foundation's :class:`FreeMotionLaw` drives the tip back to the last contact
+    point pushed ``recovery_depth`` into the surface; the contact counts as lost after
+    ``loss_samples`` samples without force (the first sample after reset never has one: Bullet
+    creates the contact point in that step).
     """
 
     gains = ("k_ps", "k_vs", "k_is", "k_Fs")
@@ -129,20 +132,25 @@ class SlaveLaw:
 #: Published slave gains (the thesis gives none, spec 7.15), chosen for the spatial A465 table with
 #: the reflected motor inertia lumped into the links (tangent-space inertia 1.6-5.8 kg m^2 on the
 #: S3 path, H_33 = 1.85 kg m^2):
-#: - k_ps as stiff as the 1 ms sample allows with margin, k_ps T^2 / H_33 ~ 0.01 -> 16000;
+#: - k_ps = 4000 (tangent natural frequency 26-50 rad/s). Stiffer is possible for the slave alone
+#:   (k_ps T^2 / H_33 = 0.002), but in the human-mode master-slave loop the master's normal motion
+#:   (lambda_v following lambda_s, its Cartesian image J_m J_phiv^+ not normal) enters the slave's
+#:   reference, which the tangent PID turns into normal force through the Euclidean Q_s: with
+#:   k_ps = 8000 or 16000 the k_vs = 120 run chatters at ~170 Hz from ~9.5 s on (contact lost);
+#:   4000 keeps the three trade-off runs in contact for the whole 15 s;
 #: - k_is from the Routh-Hurwitz bound of the tangent loop H s^3 + (k_vs + d) s^2 + k_ps s + k_is
-#:   at the lowest k_vs of the trade-off runs (10, joint damping d = 5 on the waist):
-#:   k_is < (k_vs + d) k_ps / H_max = 41000; 12000 keeps a factor 3.5 (the earlier 20000 with
-#:   k_ps = 4000 made the k_vs = 10 run diverge at 13 s with this inertia);
-#: - Theorem 4.1 (A.75): k_ps^2 >= 4 k_vs k_is for every k_vs used (k_vs <= 5000);
+#:   at the lowest k_vs of the trade-off runs (10; joint damping d = 5 on the waist):
+#:   k_is < (k_vs + d) k_ps / H_max = 10400; 3000 keeps a factor 3.5 (the earlier 20000 made the
+#:   k_vs = 10 run diverge at 13 s with this inertia);
+#: - Theorem 4.1 (A.75): k_ps^2 >= 4 k_vs k_is for every k_vs used (k_vs <= 1333);
 #: - k_Fs = 30 1/s, a 33 ms force filter (A.24); k_vs = 60 mid-way between the trade-off runs.
 #: Only the normal integrator is pre-loaded (see :class:`SlaveLaw`), so the tangent PID meets the
 #: ~3 N m tangential gravity torque at the sphere top as the thesis's law does; that start is the
-#: transient in which the k_vs trade-off shows. Short sweeps in the report's history.
+#: transient in which the k_vs trade-off shows.
 SLAVE_GAINS = {
-    "k_ps": 16000.0,
+    "k_ps": 4000.0,
     "k_vs": 60.0,
-    "k_is": 12000.0,
+    "k_is": 3000.0,
     "k_Fs": 30.0,
     "recovery_kp": 2000.0,
     "recovery_kv": 60.0,

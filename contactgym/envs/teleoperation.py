@@ -55,10 +55,13 @@ received reference projected onto the true sphere. ``"agent"``: the same with th
 path instead of the received reference and k lambda_ds as force target. -100 if unstable.
 
 ## Starting State
-Slave at rest at IK_s(0.45, 0, 0.25) (elbow up), tip centre on the sphere (not yet loaded);
-with the table's A465 lengths (d1, a2, a3) = (0.33, 0.305, 0.53) m that is q0 = (0, 75.6,
--120.7) deg, so no base offset is needed (the lengths are read through the model; an
-unreachable start raises ValueError at reset). Master at rest at its neutral point. No
+Slave at rest at IK_s(0.45, 0, 0.25 - 1e-5) (elbow up): the tip centre on the sphere top at
+Bullet's slop depth (1e-5 m), where a rigid contact is at equilibrium, so the contact holds the
+tip from the first step (the thesis's slave starts in contact; from phi = 0 the heavy slave fell
+through the slop and its landing impulse, ~120 N, broke the contact). With the table's A465
+lengths (d1, a2, a3) = (0.33, 0.305, 0.53) m that is q0 = (0, 75.6, -120.7) deg, so no base
+offset is needed (the lengths are read through the model; an unreachable start raises
+ValueError at reset). ``start_gap`` lifts that point. Master at rest at its neutral point. No
 randomness except the packet drops.
 
 ## Episode End
@@ -69,7 +72,9 @@ contact loss does not end the episode (it is counted).
 ## Arguments
 ``operator`` ("human"|"agent"), ``delay_ms`` (>= 0, multiple of 1 ms), ``packet_loss``
 ([0, 1)), ``duration`` (s), ``workspace_scale`` (> 0), ``master_gains``/``slave_gains``
-(overrides of ``MASTER_GAINS``/``SLAVE_GAINS``), ``render_mode``, ``physics``. Reset options:
+(overrides of ``SLAVE_GAINS`` and of ``MASTER_GAINS`` for ``"human"``, ``AGENT_MASTER_GAINS``
+for ``"agent"``: w_n = 2e4, k_pv = 0.01, k_Fiv = 1, see their comments), ``render_mode``,
+``physics``. Reset options:
 ``delay_ms``, ``packet_loss``, ``surface`` ({"kind": "sphere", "center", "radius"}),
 ``start_gap`` (m, start the slave that far above the sphere top; default 0).
 
@@ -107,7 +112,8 @@ plus (4.15) with the non-causal inertia term dropped (spec 7.19): C_m dq + D_m d
 - J_phiv^T (k_pv dl_vs + k_Fiv dF_vs).
 
 ## Version History
-* v0: initial release.
+* v0: initial release. Retuned (same id) when the A465 table gained the reflected motor inertia:
+  start at the slop depth, normal-only pre-load, k_ps = 4000, k_is = 3000, agent-mode master gains.
 """
 
 from __future__ import annotations
