@@ -21,13 +21,24 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..models.projections import projections
 from ..models.trajectories import quintic, sine_force
 from .base import Policy, torque_to_action
 from .free_motion import FreeMotionLaw
 from .local_surface import LocalSurfaceEstimator
 
 # ----------------------------------------------------------------------------- slave
+
+
+_EYE3 = np.eye(3)
+
+
+def _row_projections(J_phi):
+    """(J_phi^+ (3, 1), Q (3, 3)) of one constraint row (2.20)-(2.21), the same arithmetic as
+    :func:`~contactgym.models.projections.projections` (bitwise, checked in the tests) without
+    its 1x1 ``np.linalg.inv``: J^+ = J^T (1 / J J^T), Q = I - J^+ J."""
+    j = J_phi[0]
+    Jp = (j * (1.0 / (j @ j)))[:, None]
+    return Jp, _EYE3 - Jp @ J_phi
 
 
 class SlaveLaw:
@@ -120,7 +131,7 @@ class SlaveLaw:
             q_d = q.copy() if self.q_d is None else self.q_d
             dq_d = np.zeros(3)
         self.q_d = q_d
-        _, _, Q = projections(J_phi)
+        _, Q = _row_projections(J_phi)
         e, de = q - q_d, dq - dq_d  # (4.12)
         self.int_q = self.int_q + T * e
         self.dF = self.dF + T * (lam - lam_ref)  # (4.13)
@@ -233,11 +244,21 @@ class HumanIntent:
         self.dx, self.dy = float(dx), float(dy)
         self.times = tuple(float(t) for t in times)
 
+    @staticmethod
+    def _scaling(t, t0, t1):
+        """quintic (5.7) s and ds/dt; outside [t0, t1] its exact held values (0, 0) / (1, 0)."""
+        if t <= t0:
+            return 0.0, 0.0
+        if t >= t1:
+            return 1.0, 0.0
+        s, ds, _ = quintic(t, t0, t1)
+        return s, ds
+
     def planar(self, t):
         """(x, y) and their rates of the intended path."""
         t0, t1, t2 = self.times
-        sx, dsx, _ = quintic(t, t0, t1)
-        sy, dsy, _ = quintic(t, t1, t2)
+        sx, dsx = self._scaling(t, t0, t1)
+        sy, dsy = self._scaling(t, t1, t2)
         xy = self.start[:2] + np.array([self.dx * sx, self.dy * sy])
         return xy, np.array([self.dx * dsx, self.dy * dsy])
 
@@ -339,10 +360,12 @@ class MasterSide:
         Returns lambda_v (4.7)."""
         T, zeta, wn = self.dt, self.g["zeta"], self.g["omega_n"]
         x = self.kin.fk(q)
+        J = self.kin.jacobian(q)
+        self.x, self.J = x, J  # the master's tip and Jacobian this sample (reused by the env)
         n, contact = self.estimator.update(x, force)  # (4.5) normal from the slave's force
         self.contact = contact
         self.lam_s = float(np.linalg.norm(force))
-        self.J_phi = self.estimator.joint_gradient(self.kin.jacobian(q))  # (4.5)
+        self.J_phi = self.estimator.joint_gradient(J)  # (4.5)
         self.phi_v = self.estimator.phi(x)  # (4.4)
         if not contact:
             # no force, no virtual force; the virtual-surface state is held for re-contact
@@ -372,7 +395,7 @@ class MasterSide:
     def human_torque(self, q, dq, q_d, dq_d, lam_cmd) -> np.ndarray:
         """tau_h of the human model (4.8) with the [CORR] transpose (spec 7.17)."""
         g = self.g
-        _, _, Q = projections(self.J_phi)
+        _, Q = _row_projections(self.J_phi)
         tau = Q @ (g["k_vh"] * (dq - dq_d) + g["k_ph"] * (q - q_d) + g["k_ih"] * self.int_q)
         if self.contact:
             tau = tau + self.J_phi[0] * (
@@ -395,7 +418,7 @@ class MasterSide:
         g, T, zeta, wn = self.g, self.dt, self.g["zeta"], self.g["omega_n"]
         e = q - q_d
         self.int_q = self.int_q + T * e
-        Jp, _, Q = projections(self.J_phi)
+        Jp, Q = _row_projections(self.J_phi)
         dq = Q @ (dq_d - (g["k_ph"] * e + g["k_ih"] * self.int_q) / g["k_vh"])
         if self.contact:
             # lambda_v(t + T) = v_n (1 + 2 zeta w_n T + w_n^2 T^2) + w_n^2 int phi_v(t) = lambda*
@@ -448,7 +471,7 @@ class HumanOperator(Policy):
             self.normal = f / mag  # (4.5)
         q, dq = obs["q_m"], obs["dq_m"]
         J_phi = (self.normal @ self.kin.jacobian(q))[None, :]
-        _, _, Q = projections(J_phi)
+        _, Q = _row_projections(J_phi)
         try:
             q_d = self.kin.ik(obs["x_goal"])
             dq_d = np.linalg.solve(self.kin.jacobian(q_d), obs["dx_goal"])

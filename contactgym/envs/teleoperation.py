@@ -189,6 +189,27 @@ class WorkspaceMap:
         return self.c_m + (np.asarray(x_s, float) - self.c_s) / self.scale
 
 
+class EpisodeBuffer:
+    """Preallocated per-sample log: ``{key: (rows, *shape)}`` float64 arrays, one row per step
+    (capacity doubles if an episode is stepped past its planned length)."""
+
+    def __init__(self, fields: dict, rows: int):
+        self.fields = dict(fields)
+        self.data = {k: np.empty((max(1, rows), *shape)) for k, shape in self.fields.items()}
+        self.n = 0
+
+    def row(self) -> int:
+        """Index of the next row (grown as needed); the caller fills ``data[k][i]``."""
+        i = self.n
+        if i == len(self.data["t"]):
+            self.data = {k: np.concatenate([v, np.empty_like(v)]) for k, v in self.data.items()}
+        self.n = i + 1
+        return i
+
+    def arrays(self) -> dict:
+        return {k: v[: self.n].copy() for k, v in self.data.items()}
+
+
 def _check_channel(delay_ms, packet_loss, dt):
     try:
         d, p = float(delay_ms), float(packet_loss)
@@ -323,28 +344,29 @@ class TeleoperationEnv(ContactEnv):
                 self.slave_model, T, self.slave_gains, self.start_point, self.normal0
             )
         self._master_tau = np.zeros(3)
-        self._log = {k: [] for k in self._log_keys}
+        self._zeros3 = np.zeros(3)
+        rows = int(np.ceil(self.duration / T - 1e-9)) + 1
+        self._log = EpisodeBuffer(self._log_fields, rows)
         self.episode_log = {}
 
-    _log_keys = (
-        "t",
-        "q_s",
-        "x_s",
-        "x_ref",
-        "x_target",
-        "q_target",
-        "x_m",
-        "x_m_mapped",
-        "x_goal_mapped",
-        "lambda_s",
-        "force_ref",
-        "force_cmd",
-        "lambda_v",
-        "virtual_point",
-        "virtual_err",
-        "in_contact",
-        "master_contact",
-    )
+    #: per-sample log fields and shapes (q_target and x_m_mapped are derived at episode end)
+    _log_fields = {
+        "t": (),
+        "q_s": (3,),
+        "x_s": (3,),
+        "x_ref": (3,),
+        "x_target": (3,),
+        "x_m": (3,),
+        "x_goal_mapped": (3,),
+        "lambda_s": (),
+        "force_ref": (),
+        "force_cmd": (),
+        "lambda_v": (),
+        "virtual_point": (3,),
+        "virtual_err": (),
+        "in_contact": (),
+        "master_contact": (),
+    }
 
     # -------------------------------------------------------------------- one sample
     def _observe(self):
@@ -366,18 +388,17 @@ class TeleoperationEnv(ContactEnv):
         if self.operator == "human":
             q_d = self.master_model.ik(x_goal)
             dq_d = np.linalg.solve(self.kin_m.jacobian(q_d), dx_goal)
-            self._tau_h = ms.human_torque(q_m, dq_m, q_d, dq_d, lam_cmd)  # (4.8), logged
             dq_cmd = ms.human_velocity(q_m, q_d, dq_d, lam_cmd)
             # Y_m theta_m with the acceleration that gives the reduced ODE's next velocity
             self._master_tau = self.master.inverse_dynamics(q_m, dq_m, (dq_cmd - dq_m) / T)
         else:
-            comp = self.master.inverse_dynamics(q_m, dq_m, np.zeros(3))
+            comp = self.master.inverse_dynamics(q_m, dq_m, self._zeros3)
             self._master_tau = comp + ms.feedback_torque()  # (4.15), inertia term dropped
 
         # master -> slave: the mapped position reference and k lambda_ds
-        x_m = self.kin_m.fk(q_m)
+        x_m = ms.x  # the master's FK and Jacobian at q_m, computed in sense()
         x_ref = self.map.to_slave(x_m)
-        dx_ref = self.workspace_scale * (self.kin_m.jacobian(q_m) @ dq_m)
+        dx_ref = self.workspace_scale * (ms.J @ dq_m)
         try:
             q_ref = self.slave_model.ik(x_ref)
             dq_ref = np.linalg.solve(self.kin_s.jacobian(q_ref), dx_ref)
@@ -385,17 +406,7 @@ class TeleoperationEnv(ContactEnv):
             q_ref, dq_ref = self.ch_ms.held[6:9], np.zeros(3)  # out of reach: hold
         packet = self.ch_ms.transmit(np.concatenate([x_ref, dx_ref, q_ref, dq_ref, [lam_cmd]]))
         self._recv = packet
-        self._sample = dict(
-            t=t,
-            q_s=q_s,
-            dq_s=dq_s,
-            x_m=x_m,
-            x_goal=x_goal,
-            lam_cmd=lam_cmd,
-            lam_v=ms.lam_v,
-            virtual_point=self.map.to_slave(est.delayed_point),
-            master_contact=ms.contact,
-        )
+        self._sample = (t, q_s, x_m, x_goal, lam_cmd, ms.lam_v, est.delayed_point, ms.contact)
         slave_obs = {
             "q": q_s,
             "dq": dq_s,
@@ -436,46 +447,37 @@ class TeleoperationEnv(ContactEnv):
         self.master.set_torques(a * self.master_model.torque_limit + self._master_tau)
 
     # ------------------------------------------------------------------ task quantities
-    def _targets(self):
-        """The slave's reference projected on the true sphere, and the intended one."""
-        x_ref = self._recv[0:3]
-        x_target = self.surface.project(x_ref)
-        x_goal = self.surface.project(self.map.to_slave(self._sample["x_goal"]))
-        return x_target, x_goal
-
     def _after_step(self, obs):
-        s, r = self._sample, self._reading
-        x_s = self.kin_s.fk(s["q_s"])
-        x_target, x_goal = self._targets()
-        try:
-            q_target = self.slave_model.ik(x_target)
-        except ValueError:
-            q_target = np.full(3, np.nan)
-        vp = s["virtual_point"]
-        v_err = abs(np.linalg.norm(vp - self.surface.center) - self.surface.radius)
-        row = dict(
-            t=s["t"],
-            q_s=s["q_s"],
-            x_s=x_s,
-            x_ref=self._recv[0:3],
-            x_target=x_target,
-            q_target=q_target,
-            x_m=s["x_m"],
-            x_m_mapped=self.map.to_slave(s["x_m"]),
-            x_goal_mapped=x_goal,
-            lambda_s=r.normal_force,
-            force_ref=self._recv[12],
-            force_cmd=s["lam_cmd"],
-            lambda_v=s["lam_v"],
-            virtual_point=vp,
-            virtual_err=v_err,
-            in_contact=r.in_contact,
-            master_contact=s["master_contact"],
-        )
-        for k, v in row.items():
-            self._log[k].append(v)
-        self._last_errors = (np.linalg.norm(x_s - x_target), abs(r.normal_force - row["force_ref"]))
-        self._goal_error = (np.linalg.norm(x_s - x_goal), abs(r.normal_force - s["lam_cmd"]))
+        t, q_s, x_m, x_goal_m, lam_cmd, lam_v, delayed, master_contact = self._sample
+        r, surface = self._reading, self.surface
+        x_s = self.kin_s.fk(q_s)
+        x_ref = self._recv[0:3]
+        force_ref = self._recv[12]
+        # the slave's reference projected on the true sphere, and the intended one
+        x_target = surface.project(x_ref)
+        x_goal = surface.project(self.map.to_slave(x_goal_m))
+        vp = self.map.to_slave(delayed)
+        lam_s = r.normal_force
+        log = self._log
+        i = log.row()
+        d = log.data
+        d["t"][i] = t
+        d["q_s"][i] = q_s
+        d["x_s"][i] = x_s
+        d["x_ref"][i] = x_ref
+        d["x_target"][i] = x_target
+        d["x_m"][i] = x_m
+        d["x_goal_mapped"][i] = x_goal
+        d["lambda_s"][i] = lam_s
+        d["force_ref"][i] = force_ref
+        d["force_cmd"][i] = lam_cmd
+        d["lambda_v"][i] = lam_v
+        d["virtual_point"][i] = vp
+        d["virtual_err"][i] = abs(np.linalg.norm(vp - surface.center) - surface.radius)
+        d["in_contact"][i] = r.in_contact
+        d["master_contact"][i] = master_contact
+        self._last_errors = (np.linalg.norm(x_s - x_target), abs(lam_s - force_ref))
+        self._goal_error = (np.linalg.norm(x_s - x_goal), abs(lam_s - lam_cmd))
 
     def _reward(self, obs):
         ex, ef = self._last_errors if self.operator == "human" else self._goal_error
@@ -495,7 +497,17 @@ class TeleoperationEnv(ContactEnv):
         return bool(self._reading.in_contact and ef < 1.0 and ex < 1.5e-3)
 
     def _episode_log(self):
-        return {k: np.asarray(v, float) for k, v in self._log.items()}
+        log = self._log.arrays()
+        log["x_m_mapped"] = self.map.to_slave(log["x_m"])
+        q_target = np.full_like(log["x_target"], np.nan)
+        ik = self.slave_model.ik
+        for i, x in enumerate(log["x_target"]):
+            try:
+                q_target[i] = ik(x)
+            except ValueError:
+                pass  # out of reach: NaN
+        log["q_target"] = q_target
+        return log
 
     def _episode_metrics(self, unstable):
         log = self._episode_log()
