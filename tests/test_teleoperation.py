@@ -136,12 +136,20 @@ def test_mapping_round_trip():
     env.close()
 
 
-def test_slave_reaches_the_sphere_top():
+def test_slave_starts_resting_on_the_sphere_top():
+    """The tip starts at the sphere top, at Bullet's slop depth: the rigid contact holds it from
+    the first step (no free fall through the slop and no landing impact)."""
     env = TeleoperationEnv(duration=0.01)
-    env.reset(seed=0)
+    obs, _ = env.reset(seed=0)
+    slop = env.settings.contact_slop
     q_s = env.slave.state()[0]
-    np.testing.assert_allclose(env.kin_s.fk(q_s), [0.45, 0.0, 0.25], atol=1e-9)
-    assert abs(env.surface.phi(env.kin_s.fk(q_s))) < 1e-9
+    np.testing.assert_allclose(env.kin_s.fk(q_s), [0.45, 0.0, 0.25 - slop], atol=1e-12)
+    assert env.surface.phi(env.kin_s.fk(q_s)) == pytest.approx(-slop, abs=1e-9)
+    m = env.slave_model
+    push = 20.0
+    tau = m.gravity(q_s) - m.jacobian(q_s).T[:, 2] * push
+    obs, _, _, _, info = env.step(tau / m.torque_limit)
+    assert info["in_contact"] and info["contact_force"] == pytest.approx(push, rel=0.02)
     env.close()
 
 
@@ -330,3 +338,17 @@ def test_kvs_trade_off_short_version():
     low, high = metrics["paper_low_kvs"], metrics["paper_high_kvs"]
     assert high["slave_cart_err_transient_mm"] < low["slave_cart_err_transient_mm"]
     assert high["slave_force_err_transient_N"] > low["slave_force_err_transient_N"]
+
+
+def test_row_projections_are_the_foundation_projections_bitwise():
+    """The closed form used on the hot path gives exactly the foundation's J^+ and Q."""
+    from contactgym.controllers.teleoperation import _row_projections
+    from contactgym.models.projections import projections
+
+    rng = np.random.default_rng(0)
+    for _ in range(2000):
+        J_phi = rng.normal(size=(1, 3)) * rng.uniform(0.01, 1.0)
+        Jp, _, Q = projections(J_phi)
+        Jp2, Q2 = _row_projections(J_phi)
+        np.testing.assert_array_equal(Jp2, Jp)
+        np.testing.assert_array_equal(Q2, Q)

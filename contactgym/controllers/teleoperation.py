@@ -21,13 +21,24 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..models.projections import projections
 from ..models.trajectories import quintic, sine_force
 from .base import Policy, torque_to_action
 from .free_motion import FreeMotionLaw
 from .local_surface import LocalSurfaceEstimator
 
 # ----------------------------------------------------------------------------- slave
+
+
+_EYE3 = np.eye(3)
+
+
+def _row_projections(J_phi):
+    """(J_phi^+ (3, 1), Q (3, 3)) of one constraint row (2.20)-(2.21), the same arithmetic as
+    :func:`~contactgym.models.projections.projections` (bitwise, checked in the tests) without
+    its 1x1 ``np.linalg.inv``: J^+ = J^T (1 / J J^T), Q = I - J^+ J."""
+    j = J_phi[0]
+    Jp = (j * (1.0 / (j @ j)))[:, None]
+    return Jp, _EYE3 - Jp @ J_phi
 
 
 class SlaveLaw:
@@ -41,13 +52,16 @@ class SlaveLaw:
     measured point (thesis 3.2 algorithm, spec section 3.2), q_ds = IK_s of it, and
     dq_ds = J_s^-1 (I - n n^T) dx_ref.
 
-    The integrators are pre-loaded at the first contact sample so that the initial torque holds
-    the arm against gravity (spec section 8: with tau(0) = 0 gravity would load the surface):
-    -Q k_is int q~ = Q g(q0) and k_Fs dF_s = (J_phi J_phi^T)^-1 J_phi g(q0). The law itself has
-    no gravity term, as in the thesis. Without contact the foundation's :class:`FreeMotionLaw`
-    drives the tip back to the last contact point pushed ``recovery_depth`` into the surface;
-    the contact counts as lost after ``loss_samples`` samples without force (the first sample
-    after reset never has one: Bullet creates the contact point in that step).
+    The force integrator is pre-loaded at the first sample so that the initial torque holds the
+    normal part of gravity (spec section 8: with tau(0) = 0 gravity would load the surface):
+    k_Fs dF_s = (J_phi J_phi^T)^-1 J_phi g(q0). The tangent integrator starts at zero, as in the
+    thesis: the tangent PID takes up the small tangential gravity torque (~3 N m at the sphere
+    top) in a short position transient, where the k_vs trade-off shows (pre-loading it too left
+    no transient to trade). The law itself has no gravity term, as in the thesis. Without
+    contact the foundation's :class:`FreeMotionLaw` drives the tip back to the last contact
+    point pushed ``recovery_depth`` into the surface; the contact counts as lost after
+    ``loss_samples`` samples without force (the first sample after reset never has one: Bullet
+    creates the contact point in that step).
     """
 
     gains = ("k_ps", "k_vs", "k_is", "k_Fs")
@@ -79,11 +93,9 @@ class SlaveLaw:
         self.had_contact = False
 
     def _preload(self, q, J_phi) -> None:
+        # only the normal part: k_Fs dF_s = (J_phi J_phi^T)^-1 J_phi g(q0)
         grav = self.model.gravity(q)
-        _, P, Q = projections(J_phi)
-        self.int_q = -(Q @ grav) / self.g["k_is"]
-        a = float(np.linalg.solve(J_phi @ J_phi.T, J_phi @ grav)[0])
-        self.dF = a / self.g["k_Fs"]
+        self.dF = float(J_phi[0] @ grav) / float(J_phi[0] @ J_phi[0]) / self.g["k_Fs"]
         self.loaded = True
 
     def torque(self, q, dq, force, x_ref, dx_ref, lam_ref) -> np.ndarray:
@@ -119,7 +131,7 @@ class SlaveLaw:
             q_d = q.copy() if self.q_d is None else self.q_d
             dq_d = np.zeros(3)
         self.q_d = q_d
-        _, _, Q = projections(J_phi)
+        _, Q = _row_projections(J_phi)
         e, de = q - q_d, dq - dq_d  # (4.12)
         self.int_q = self.int_q + T * e
         self.dF = self.dF + T * (lam - lam_ref)  # (4.13)
@@ -128,15 +140,28 @@ class SlaveLaw:
         return tau
 
 
-#: Published slave gains (the thesis gives none, spec 7.15). How they were chosen: k_ps and k_is
-#: as stiff as the 1 ms sample allows with margin (k_ps T^2/H_33 ~ 0.01), k_ps^2 >= 4 k_vs k_is
-#: (Theorem 4.1, A.75) for every k_vs used, so k_vs <= 200; k_Fs = 30 1/s gives a 33 ms force
-#: filter (A.24); k_vs = 60 sits mid-way in the range where the S3 run keeps contact for 15 s
-#: (k_vs = 150 loses it from ~7 s on, 200 from ~2 s). Short sweeps in the report's history.
+#: Published slave gains (the thesis gives none, spec 7.15), chosen for the spatial A465 table with
+#: the reflected motor inertia lumped into the links (tangent-space inertia 1.6-5.8 kg m^2 on the
+#: S3 path, H_33 = 1.85 kg m^2):
+#: - k_ps = 4000 (tangent natural frequency 26-50 rad/s). Stiffer is possible for the slave alone
+#:   (k_ps T^2 / H_33 = 0.002), but in the human-mode master-slave loop the master's normal motion
+#:   (lambda_v following lambda_s, its Cartesian image J_m J_phiv^+ not normal) enters the slave's
+#:   reference, which the tangent PID turns into normal force through the Euclidean Q_s: with
+#:   k_ps = 8000 or 16000 the k_vs = 120 run chatters at ~170 Hz from ~9.5 s on (contact lost);
+#:   4000 keeps the three trade-off runs in contact for the whole 15 s;
+#: - k_is from the Routh-Hurwitz bound of the tangent loop H s^3 + (k_vs + d) s^2 + k_ps s + k_is
+#:   at the lowest k_vs of the trade-off runs (10; joint damping d = 5 on the waist):
+#:   k_is < (k_vs + d) k_ps / H_max = 10400; 3000 keeps a factor 3.5 (the earlier 20000 made the
+#:   k_vs = 10 run diverge at 13 s with this inertia);
+#: - Theorem 4.1 (A.75): k_ps^2 >= 4 k_vs k_is for every k_vs used (k_vs <= 1333);
+#: - k_Fs = 30 1/s, a 33 ms force filter (A.24); k_vs = 60 mid-way between the trade-off runs.
+#: Only the normal integrator is pre-loaded (see :class:`SlaveLaw`), so the tangent PID meets the
+#: ~3 N m tangential gravity torque at the sphere top as the thesis's law does; that start is the
+#: transient in which the k_vs trade-off shows.
 SLAVE_GAINS = {
     "k_ps": 4000.0,
     "k_vs": 60.0,
-    "k_is": 20000.0,
+    "k_is": 3000.0,
     "k_Fs": 30.0,
     "recovery_kp": 2000.0,
     "recovery_kv": 60.0,
@@ -219,11 +244,21 @@ class HumanIntent:
         self.dx, self.dy = float(dx), float(dy)
         self.times = tuple(float(t) for t in times)
 
+    @staticmethod
+    def _scaling(t, t0, t1):
+        """quintic (5.7) s and ds/dt; outside [t0, t1] its exact held values (0, 0) / (1, 0)."""
+        if t <= t0:
+            return 0.0, 0.0
+        if t >= t1:
+            return 1.0, 0.0
+        s, ds, _ = quintic(t, t0, t1)
+        return s, ds
+
     def planar(self, t):
         """(x, y) and their rates of the intended path."""
         t0, t1, t2 = self.times
-        sx, dsx, _ = quintic(t, t0, t1)
-        sy, dsy, _ = quintic(t, t1, t2)
+        sx, dsx = self._scaling(t, t0, t1)
+        sy, dsy = self._scaling(t, t1, t2)
         xy = self.start[:2] + np.array([self.dx * sx, self.dy * sy])
         return xy, np.array([self.dx * dsx, self.dy * dsy])
 
@@ -245,13 +280,13 @@ class HumanIntent:
 
 
 #: Master-side gains: human model (4.8), master law (4.15), virtual force (4.7); none is in the
-#: thesis. Only ratios matter in the reduced loop: k_ph/k_vh = 40 1/s and k_ih/k_vh = 200 1/s^2
-#: (A.80, stable for any positive values); force filter rate (k_Fiv + k_Fih)/(k_pv + k_fh) =
-#: 36 1/s (A.87). k_pv = 0.1 << k_fh: lambda_v* leans on the operator's smooth command; k_pv = 1
-#: fed the measured slave force straight back into the master's normal motion, whose Cartesian
-#: image J_m J_phiv^+ is not normal, and the loop chattered (contact lost). zeta = 1 and
-#: w_n = 6000 rad/s: virtual stiffness w_n^2 tau = 3.6e4 (kinematic units), i.e. 0.28 mm of
-#: master normal motion per 10 N (w_n = 2500: 1.9 mm; 1e4: 0.17 mm).
+#: thesis. In ``operator="human"`` only ratios matter in the reduced loop: k_ph/k_vh = 40 1/s and
+#: k_ih/k_vh = 200 1/s^2 (A.80, stable for any positive values); force filter rate
+#: (k_Fiv + k_Fih)/(k_pv + k_fh) = 36 1/s (A.87). k_pv = 0.1 << k_fh: lambda_v* leans on the
+#: operator's smooth command; k_pv = 1 fed the measured slave force straight back into the master's
+#: normal motion, whose Cartesian image J_m J_phiv^+ is not normal, and the loop chattered (contact
+#: lost). zeta = 1 and w_n = 6000 rad/s: virtual stiffness w_n^2 tau = 3.6e4 (kinematic units),
+#: i.e. 0.28 mm of master normal motion per 10 N (w_n = 2500: 1.9 mm; 1e4: 0.17 mm).
 MASTER_GAINS = {
     "k_vh": 1.0,
     "k_ph": 40.0,
@@ -263,6 +298,19 @@ MASTER_GAINS = {
     "zeta": 1.0,
     "omega_n": 6000.0,
 }
+
+#: Master gains for ``operator="agent"``, where (4.15)'s force term is a real force on the 60 g
+#: master (N per unit of lambda) and the operator's policy closes the loop. An operator that only
+#: holds a position leaves the master's normal motion to that term, which settles where
+#: lambda_v = lambda_s: the master then yields 1/(w_n^2 tau) per N of slave force, part of it
+#: tangential (the master's Cartesian mobility is not isotropic), and the slave turns tangential
+#: reference motion back into normal force (the Euclidean Q_s leaks the heavy slave's tangential
+#: torques into lambda_s). The loop gain scales with 1/w_n^2: with w_n = 6000 it is above 1 for the
+#: heavy A465 (contact lost within 0.05 s with the scripted operator and the human model, whatever
+#: k_pv, k_Fiv); w_n = 2e4 (2.5 um/N) is stable. k_pv = 0.01 keeps the master's virtual wall
+#: k_pv w_n^2 tau = 4000 N/m resolvable at 1 ms (w T ~ 0.26 for the master's 0.06 kg), k_Fiv = 1
+#: (integral time 10 ms). The human-model gains are unused in this mode.
+AGENT_MASTER_GAINS = {**MASTER_GAINS, "k_pv": 0.01, "k_Fiv": 1.0, "omega_n": 20000.0}
 
 
 class MasterSide:
@@ -312,10 +360,12 @@ class MasterSide:
         Returns lambda_v (4.7)."""
         T, zeta, wn = self.dt, self.g["zeta"], self.g["omega_n"]
         x = self.kin.fk(q)
+        J = self.kin.jacobian(q)
+        self.x, self.J = x, J  # the master's tip and Jacobian this sample (reused by the env)
         n, contact = self.estimator.update(x, force)  # (4.5) normal from the slave's force
         self.contact = contact
         self.lam_s = float(np.linalg.norm(force))
-        self.J_phi = self.estimator.joint_gradient(self.kin.jacobian(q))  # (4.5)
+        self.J_phi = self.estimator.joint_gradient(J)  # (4.5)
         self.phi_v = self.estimator.phi(x)  # (4.4)
         if not contact:
             # no force, no virtual force; the virtual-surface state is held for re-contact
@@ -345,7 +395,7 @@ class MasterSide:
     def human_torque(self, q, dq, q_d, dq_d, lam_cmd) -> np.ndarray:
         """tau_h of the human model (4.8) with the [CORR] transpose (spec 7.17)."""
         g = self.g
-        _, _, Q = projections(self.J_phi)
+        _, Q = _row_projections(self.J_phi)
         tau = Q @ (g["k_vh"] * (dq - dq_d) + g["k_ph"] * (q - q_d) + g["k_ih"] * self.int_q)
         if self.contact:
             tau = tau + self.J_phi[0] * (
@@ -368,7 +418,7 @@ class MasterSide:
         g, T, zeta, wn = self.g, self.dt, self.g["zeta"], self.g["omega_n"]
         e = q - q_d
         self.int_q = self.int_q + T * e
-        Jp, _, Q = projections(self.J_phi)
+        Jp, Q = _row_projections(self.J_phi)
         dq = Q @ (dq_d - (g["k_ph"] * e + g["k_ih"] * self.int_q) / g["k_vh"])
         if self.contact:
             # lambda_v(t + T) = v_n (1 + 2 zeta w_n T + w_n^2 T^2) + w_n^2 int phi_v(t) = lambda*
@@ -421,7 +471,7 @@ class HumanOperator(Policy):
             self.normal = f / mag  # (4.5)
         q, dq = obs["q_m"], obs["dq_m"]
         J_phi = (self.normal @ self.kin.jacobian(q))[None, :]
-        _, _, Q = projections(J_phi)
+        _, Q = _row_projections(J_phi)
         try:
             q_d = self.kin.ik(obs["x_goal"])
             dq_d = np.linalg.solve(self.kin.jacobian(q_d), obs["dx_goal"])
