@@ -5,15 +5,17 @@
 
 Experiments (each run trains with ``baselines.train`` within the stated wall-time budget):
 
-- ``impact_switching``: ``Impact-v0`` + ``ImpedanceSwitch`` (Discrete M_min/M_max), DQN, on
-  randomised walls (K_e log-uniform in [1e4, 1e6] N/m); scored on peak force and settling time
-  against law (37) (``mass_switching``) and ``fixed``.
+- ``impact_switching``: ``Impact-v0`` + ``ImpedanceSwitch`` (Discrete M_min/M_max, each decision
+  held for 10 control periods = 100 us, against the analytic law's 10 us), DQN, on randomised
+  walls (K_e log-uniform in [1e4, 1e6] N/m); scored on peak force and settling time against law
+  (37) (``mass_switching``) and ``fixed``.
 - ``surface_gains``: ``SurfaceTracking-v0`` + ``GainSchedule`` over the four PID gains of
   ``pid_local`` (k_p, k_v, k_i, k_F), PPO, on ``"random"`` surfaces; scored on force and position
   errors against the tuned fixed gains.
 
 Writes ``OUT/<experiment>/seed<k>/`` (the train outputs), ``OUT/rl_results.json``,
-``OUT/rl_results.md`` (mean and spread over seeds) and ``OUT/<experiment>_curves.png``.
+``OUT/<experiment>.md``/``.json`` (mean and spread over seeds), ``OUT/rl_results.md`` (the index
+of every experiment run so far) and ``OUT/<experiment>_curves.png``.
 """
 
 from __future__ import annotations
@@ -209,8 +211,20 @@ def main(argv=None) -> int:
             "train_wall_s": walls,
             "rows": rows,
         }
-    (out / "rl_results.json").write_text(json.dumps(jsonable(summary), indent=1))
-    (out / "rl_results.md").write_text("\n".join(lines))
+    for name in args.experiment:
+        (out / f"{name}.json").write_text(json.dumps(jsonable(summary[name]), indent=1))
+    blocks = {
+        name: "\n".join(lines[lines.index(f"## {name}") :]).split("\n## ")[0]
+        for name in args.experiment
+    }
+    for name, block in blocks.items():
+        (out / f"{name}.md").write_text(block + "\n")
+    # the index gathers every experiment run so far (runs may be made separately)
+    parts = [lines[0], "", lines[2], ""]
+    parts += [
+        (out / f"{n}.md").read_text() for n in sorted(EXPERIMENTS) if (out / f"{n}.md").exists()
+    ]
+    (out / "rl_results.md").write_text("\n".join(parts))
     print("\n".join(lines))
     return 0
 
