@@ -27,6 +27,8 @@ per step) or by setting ``policy.schedule``'s current values.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .base import Policy, torque_to_action
@@ -55,6 +57,16 @@ class ImpedanceLoop:
         self.ff = np.broadcast_to(np.asarray(ff, float), (m,)).copy()
         self.x_ref = np.broadcast_to(np.asarray(x_ref, float), (m,)).copy()
         self.dt = dt
+        self._held = (None, None)  # (key, factor) of the last held-damping factor
+
+    def _held_factor(self, M_d: np.ndarray, B_d: np.ndarray) -> np.ndarray:
+        """held_damping_factor(B_d dt / M_d), recomputed only when M_d, B_d or dt change."""
+        key = (M_d.tobytes(), B_d.tobytes(), M_d.shape, B_d.shape, self.dt)
+        last, factor = self._held
+        if key != last:
+            factor = held_damping_factor(B_d * self.dt / M_d)
+            self._held = (key, factor)
+        return factor
 
     def numerator(self, x, v, F, B_d=None, K_d=None):
         """N = FF + F - B_d X' - K_d (X - X_ref), (m,)."""
@@ -66,11 +78,11 @@ class ImpedanceLoop:
         """X''_d of (8), with the held-damping discretisation when ``dt`` is set, (m,)."""
         M_d = self.M_d if M_d is None else np.asarray(M_d, float)
         B_d = self.B_d if B_d is None else np.asarray(B_d, float)
-        if np.any(M_d <= 0):
+        if (M_d <= 0).any():
             raise ValueError(f"impedance mass M_d must be positive, got {M_d!r}")
         a = self.numerator(x, v, F, B_d, K_d) / M_d  # (8)
         if self.dt is not None:
-            a = a * held_damping_factor(B_d * self.dt / M_d)
+            a = a * self._held_factor(M_d, B_d)
         return a
 
 
@@ -253,13 +265,13 @@ class ImpactImpedancePolicy(Policy):
             before = sw.switches
             sw.select(v, a)  # (37)
             # with the M_min hold, stop only once a reduction phase has measured w [42]
-            if not g["stop_hold"] or np.isfinite(self.tracker.omega_hat):
+            if not g["stop_hold"] or math.isfinite(self.tracker.omega_hat):
                 self.stop.update(v, sw.switches != before)
         reducing = sw.M == sw.M_min and sw.M_min < sw.M_max
         B_reduction = self.tracker.damping(t, reducing, self._reducing)  # (42)-(50)
         self._reducing = reducing
         if self.stop.stopped:
-            if g["stop_hold"] and np.isfinite(self.tracker.omega_hat):
+            if g["stop_hold"] and math.isfinite(self.tracker.omega_hat):
                 # ours: hold M_min with the "minimal" damping of the first measured phase
                 return sw.M_min, self.tracker.minimal_damping(g["B_d"])
             return sw.M_max, g["B_d"]  # A23 as written: hold M_max
@@ -322,7 +334,8 @@ class SliderPlant:
 
 class PlanarArmPlant:
     """Task state and decoupling (7) of the planar arm in joint space (task X = (x, y, phi)):
-    tau = H J^-1 (X''_d - J' q') + C q' + D q' + g - J^T F."""
+    tau = H J^-1 (X''_d - J' q') + C q' + D q' + g - J^T F, with the model's closed forms
+    (H, C, g [B.16-B.35], J of spec 1.1) and J' q' in closed form (below)."""
 
     def __init__(self, model):
         self.model = model
@@ -334,12 +347,40 @@ class PlanarArmPlant:
         F[:2] = f("force")
         return f("position"), f("velocity"), f("acceleration"), F
 
+    def jacobian_dot_dq(self, q, dq) -> np.ndarray:
+        """J' q' of (x, y, phi) = sum_i a_i (cos, sin)(theta_i) with theta_i = q_1 + ... + q_i:
+        -sum_i a_i w_i^2 (cos, sin)(theta_i), w_i = theta_i', and 0 for phi."""
+        q1, q2, q3 = q.tolist()
+        d1, d2, d3 = dq.tolist()
+        th = (q1, q1 + q2, q1 + q2 + q3)
+        w2 = (d1 * d1, (d1 + d2) ** 2, (d1 + d2 + d3) ** 2)
+        ax = ay = 0.0
+        for a_i, t_i, w_i in zip(self.model.a.tolist(), th, w2, strict=True):
+            ax -= a_i * w_i * math.cos(t_i)
+            ay -= a_i * w_i * math.sin(t_i)
+        return np.array([ax, ay, 0.0])
+
     def torque(self, obs, xdd, F):
         m = self.model
         q, dq = np.asarray(obs["q"], float), np.asarray(obs["dq"], float)
         J = m.jacobian(q)
-        qdd = np.linalg.solve(J, xdd - m.jacobian_dot(q, dq) @ dq)
-        return m.inverse_dynamics(q, dq, qdd) - J.T @ F  # (7) in joint space
+        qdd = solve3(J, xdd - self.jacobian_dot_dq(q, dq))
+        tau = m.mass_matrix(q) @ qdd + m.coriolis_matrix(q, dq) @ dq + m.D @ dq + m.gravity(q)
+        return tau - J.T @ F  # (7) in joint space
+
+
+def solve3(A, b) -> np.ndarray:
+    """x with A x = b for a (3, 3) A by the adjugate (a few us instead of LAPACK's ~20)."""
+    (a, b_, c), (d, e, f), (g, h, i) = A.tolist()
+    r1, r2, r3 = np.asarray(b, float).tolist()
+    co = (e * i - f * h, f * g - d * i, d * h - e * g)  # cofactors of the first row
+    det = a * co[0] + b_ * co[1] + c * co[2]
+    if det == 0.0 or not math.isfinite(det):
+        raise np.linalg.LinAlgError("singular matrix")
+    x1 = r1 * co[0] + r2 * (c * h - b_ * i) + r3 * (b_ * f - c * e)
+    x2 = r1 * co[1] + r2 * (a * i - c * g) + r3 * (c * d - a * f)
+    x3 = r1 * co[2] + r2 * (b_ * g - a * h) + r3 * (a * e - b_ * d)
+    return np.array([x1, x2, x3]) / det
 
 
 #: Named gain sets of the paper's figures (Figs. 5-8 of paper 003), each a baseline of the envs:

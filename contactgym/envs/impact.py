@@ -67,7 +67,19 @@ class _ImpactEnv(ContactEnv):
         )
         self.randomize = bool(randomize)
         self.params = dict(self.defaults)
+        self._T = self.settings.control_dt
+        # uniform noise on [-b, b] drawn as low + (high - low) u, u ~ U[0, 1) (Generator.uniform)
+        self._noise_lo = {k: -b for k, b in self.noise.items()}
+        self._noise_range = {k: b - (-b) for k, b in self.noise.items()}
         self._build_spaces()
+        # the observation is packed in one float64 buffer in the Dict space's key order; each
+        # entry is a view of it (one allocation per step, one vectorised sanity check)
+        self._obs_slices, start = [], 0
+        for k, box in self.observation_space.spaces.items():
+            self._obs_slices.append((k, slice(start, start + box.shape[0])))
+            start += box.shape[0]
+        self._obs_size = start
+        self._flat = self._obs_cur = None
 
     # -------------------------------------------------------------- arguments
     @staticmethod
@@ -131,6 +143,7 @@ class _ImpactEnv(ContactEnv):
     # ------------------------------------------------------------------ hooks
     def _build(self, options: dict) -> None:
         self.params = p = self._episode_params(options)
+        self._ff = p["ff"]
         world = self.world
         world.settings = _impact_physics(world.dt, p["K_e"], p["B_e"], self.settings)
         world.configure()  # per-episode K_e, B_e
@@ -138,39 +151,67 @@ class _ImpactEnv(ContactEnv):
         self._build_scene(p)
         self.sensor = ContactSensor(world, self.robot.body, self.contact_link, self.surface)
         self._reading = self.sensor.read()
-        self._state = self.robot.state()
-        self._v_prev = self._true_velocity()
+        self._v_prev = self._read_state()
         self._acc = np.zeros_like(self._v_prev)
+        self._zeros = np.zeros(self._v_prev.size)
         self._noise_draw()
         self.telemetry = {}
         self.episode_log = None
-        self._log = {k: [] for k in self._log_keys}
+        self._log_buf = np.empty((self.n_steps + 1, len(self._log_keys)))
+        self._log_n = 0
         self._log_step(self._observe_raw())
 
+    def _read_state(self) -> np.ndarray:
+        """Joint state from PyBullet; caches the task position; returns the true task velocity."""
+        self._state = self.robot.state()
+        self._x = self._true_position()
+        return self._true_velocity()
+
     def _noise_draw(self):
+        """Bounded uniform noise on velocity and acceleration (spec A22), one draw per period:
+        the same stream and values as ``rng.uniform(-b, b, n)`` for velocity then acceleration."""
         n = self._v_prev.size
-        nv, na = self.noise["velocity"], self.noise["acceleration"]
-        rng = self.np_random
-        self._nv = rng.uniform(-nv, nv, n) if nv > 0 else np.zeros(n)
-        self._na = rng.uniform(-na, na, n) if na > 0 else np.zeros(n)
+        draw_v, draw_a = self.noise["velocity"] > 0, self.noise["acceleration"] > 0
+        if not (draw_v or draw_a):
+            self._nv = self._na = self._zeros
+            return
+        u = self.np_random.random(n * (draw_v + draw_a))
+        lo, rg = self._noise_lo, self._noise_range
+        self._nv = lo["velocity"] + rg["velocity"] * u[:n] if draw_v else self._zeros
+        self._na = lo["acceleration"] + rg["acceleration"] * u[-n:] if draw_a else self._zeros
 
     def _apply_action(self, action: np.ndarray) -> None:
-        self.robot.set_torques(np.asarray(action, float) * self.torque_limit)
+        self.robot.set_torques((np.asarray(action, float) * self.torque_limit).tolist())
 
     def _observe(self) -> dict:
         if self._steps > 0:
             self._reading = self.sensor.read()
-            self._state = self.robot.state()
-            v = self._true_velocity()
-            self._acc = (v - self._v_prev) / self.settings.control_dt  # x''_{k-1} (spec 003.4)
+            v = self._read_state()
+            self._acc = (v - self._v_prev) / self._T  # x''_{k-1} (spec 003.4)
             self._v_prev = v
             self._noise_draw()
         return self._observe_raw()
 
+    def _pack(self, flat: np.ndarray) -> dict:
+        """The observation dict of views into ``flat`` (laid out in the space's key order)."""
+        self._flat = flat
+        self._obs_cur = obs = {k: flat[s] for k, s in self._obs_slices}
+        return obs
+
+    def _sane(self, obs) -> bool:
+        """The base check on the packed buffer (no re-flattening)."""
+        if obs is not self._obs_cur:
+            return super()._sane(obs)
+        if self._obs_bounds is None:
+            self._obs_bounds = self._flat_bounds()
+        _, low, high = self._obs_bounds
+        flat = self._flat
+        return bool(((flat >= low) & (flat <= high)).all())
+
     def _reward(self, obs: dict) -> float:
         """-|F_c - ff|/ff integrated over the control period, in ms."""
-        err = abs(self._reading.normal_force - self.params["ff"]) / self.params["ff"]
-        return -err * self.settings.control_dt * 1e3
+        err = abs(self._reading.normal_force - self._ff) / self._ff
+        return -err * self._T * 1e3
 
     def _task_done(self):
         return False, self._steps >= self.n_steps
@@ -183,26 +224,33 @@ class _ImpactEnv(ContactEnv):
         return float(self._reading.penetration)
 
     def _is_success(self) -> bool:
-        ff = self.params["ff"]
+        ff = self._ff
         return abs(self._reading.normal_force - ff) <= self.band_pct / 100.0 * ff
 
     def _after_step(self, obs: dict) -> None:
         self._log_step(obs)
 
     def _log_step(self, obs) -> None:
+        """One row of the episode log (``_log_keys``) into a preallocated buffer."""
         r = self._reading
         n = self.normal_axis
-        log = self._log
-        log["t"].append(self.world.time)
-        log["position"].append(float(self._true_position()[n]))
-        log["velocity"].append(float(self._v_prev[n]))
-        log["acceleration"].append(float(self._acc[n]))
-        log["velocity_measured"].append(float(obs["velocity"][n]))
-        log["acceleration_measured"].append(float(obs["acceleration"][n]))
-        log["force"].append(float(r.normal_force))
-        log["in_contact"].append(bool(r.in_contact))
-        log["M_d"].append(float(self.telemetry.get("M_d", np.nan)))
-        log["B_d"].append(float(self.telemetry.get("B_d", np.nan)))
+        i = self._log_n
+        if i == len(self._log_buf):  # stepped past the horizon: grow
+            self._log_buf = np.concatenate([self._log_buf, np.empty_like(self._log_buf)])
+        tel = self.telemetry
+        self._log_buf[i] = (
+            self.world.time,
+            self._x[n],
+            self._v_prev[n],
+            self._acc[n],
+            obs["velocity"][n],
+            obs["acceleration"][n],
+            r.normal_force,
+            r.in_contact,
+            tel.get("M_d", np.nan),
+            tel.get("B_d", np.nan),
+        )
+        self._log_n = i + 1
 
     _log_keys = (
         "t",
@@ -218,7 +266,9 @@ class _ImpactEnv(ContactEnv):
     )
 
     def _episode_metrics(self, unstable: bool) -> dict:
-        log = {k: np.asarray(v) for k, v in self._log.items()}
+        rows = self._log_buf[: self._log_n]
+        log = {k: rows[:, i].copy() for i, k in enumerate(self._log_keys)}
+        log["in_contact"] = log["in_contact"].astype(bool)
         self.episode_log = log
         p = self.params
         m = impact_metrics(log["t"], log["force"], log["in_contact"], p["ff"], self.band_pct)
@@ -371,16 +421,20 @@ class ImpactEnv(_ImpactEnv):
 
     def _observe_raw(self) -> dict:
         r = self._reading
-        f = lambda v: np.array([float(v)])
-        return {
-            "position": self._true_position().copy(),
-            "velocity": self._v_prev + self._nv,
-            "acceleration": self._acc + self._na,
-            "force": f(r.force[0]),
-            "normal_force": f(r.normal_force),
-            "force_ref": f(self.params["ff"]),
-            "time": f(self.world.time),
-        }
+        # the Dict space's key order: acceleration, force, force_ref, normal_force, position,
+        # time, velocity
+        flat = np.array(
+            (
+                self._acc[0] + self._na[0],
+                r.force[0],
+                self._ff,
+                r.normal_force,
+                self._x[0],
+                self.world.time,
+                self._v_prev[0] + self._nv[0],
+            )
+        )
+        return self._pack(flat)
 
     def controller_context(self) -> dict:
         x_start = self.params["x_e"]  # the known start point (the tip starts at the wall)
@@ -501,18 +555,17 @@ class ArmImpactEnv(_ImpactEnv):
     def _observe_raw(self) -> dict:
         r = self._reading
         q, dq = self._state
-        f = lambda v: np.array([float(v)])
-        return {
-            "q": q.copy(),
-            "dq": dq.copy(),
-            "position": self.model.fk(q),
-            "velocity": self._v_prev + self._nv,
-            "acceleration": self._acc + self._na,
-            "force": np.asarray(r.force[:2], float).copy(),
-            "normal_force": f(r.normal_force),
-            "force_ref": f(self.params["ff"]),
-            "time": f(self.world.time),
-        }
+        flat = np.empty(self._obs_size)  # in the Dict space's key order
+        flat[0:3] = self._acc + self._na  # acceleration
+        flat[3:6] = dq
+        flat[6:8] = r.force[:2]  # force
+        flat[8] = self._ff  # force_ref
+        flat[9] = r.normal_force
+        flat[10:13] = self._x  # position
+        flat[13:16] = q
+        flat[16] = self.world.time
+        flat[17:20] = self._v_prev + self._nv  # velocity
+        return self._pack(flat)
 
     def controller_context(self) -> dict:
         x0 = self._start_pose(self.params)  # the known start pose
