@@ -147,7 +147,7 @@ def impedance_response(
     Returns arrays t, x, v, force (F_c, N), in_contact, sampled every ``h`` seconds."""
     wall = wall or Wall()
     plant = LinearImpactPlant(M_d, wall, damping=B_d, stiffness=K_d)
-    return _run(plant, lambda k, z, f: ff, v0, duration, h, 1)
+    return _run_constant(plant, float(ff), v0, duration, h)
 
 
 def sampled_response(
@@ -180,6 +180,37 @@ def _run(plant, controller, v0, duration, T, substeps) -> dict:
             d = z[0] - plant.wall.x_e
             fs[i] = max(0.0, plant.wall.K_e * d + plant.wall.B_e * z[1]) if contact else 0.0
     return {"t": t, "x": xs, "v": vs, "force": fs, "in_contact": cs}
+
+
+def _run_constant(plant, u: float, v0, duration, h) -> dict:
+    """``_run`` for a constant input and one sample per step, with the step inlined: the same
+    arithmetic (bitwise) as ``plant.step``, which handles the steps that change contact mode."""
+    n = int(round(duration / h))
+    wall = plant.wall
+    K, B, x_e = wall.K_e, wall.B_e, wall.x_e
+    z = (x_e, float(v0))
+    contact = wall.in_contact(z[0], z[1])
+    flows = {c: plant._flow(c, h) for c in (False, True)}
+    mode = plant._mode
+    xs, vs, fs, cs = [z[0]], [z[1]], [wall.force(*z)], [contact]
+    for _ in range(n):
+        e = flows[contact]
+        x, v = z
+        z = (e[0] * x + e[1] * v + e[2] * u + e[3], e[4] * x + e[5] * v + e[6] * u + e[7])
+        if mode(z, contact) != contact:  # a mode change inside the step: locate it
+            z, contact = plant.step((x, v), u, h, contact)
+        xs.append(z[0])
+        vs.append(z[1])
+        cs.append(contact)
+        fs.append(max(0.0, K * (z[0] - x_e) + B * z[1]) if contact else 0.0)
+    t = np.arange(n + 1) * h
+    return {
+        "t": t,
+        "x": np.array(xs),
+        "v": np.array(vs),
+        "force": np.array(fs),
+        "in_contact": np.array(cs, bool),
+    }
 
 
 def first_contact_duration(t, in_contact) -> float:
