@@ -334,3 +334,86 @@ def test_short_reproduction_of_the_fig5_and_fig7_orderings():
     assert res["fixed_light"]["peak_force_N"] < res["switching_Mmin_10p0"]["peak_force_N"]
     assert sw["contact_losses"] == 0 and res["fixed_light"]["contact_losses"] > 0
     assert lit["settling_time_ms"] < sw["settling_time_ms"] < 25.0  # Fig. 7 d < c
+
+
+# ------------------------------------------------------------------------- hot-path equivalence
+@pytest.mark.parametrize("cls", [ImpactEnv, ArmImpactEnv])
+def test_packed_observation_holds_each_named_quantity(cls):
+    """The observation is one buffer laid out in the space's key order: check every key."""
+    env = cls(duration=0.003)
+    obs, _ = env.reset(seed=0)
+    policy = contactgym.make_baseline(env, "fixed")
+    policy.reset(seed=0)
+    for _ in range(3):
+        obs, _, _, _, info = env.step(policy(obs))
+    q, dq = env.robot.state()
+    r = env.sensor.read()
+    assert obs["time"][0] == info["time"]
+    assert obs["force_ref"][0] == env.params["ff"]
+    assert obs["normal_force"][0] == r.normal_force == info["contact_force"]
+    np.testing.assert_array_equal(obs["position"], env.model.fk(q))
+    np.testing.assert_array_equal(obs["velocity"], env.model.jacobian(q) @ dq)  # no noise
+    if cls is ArmImpactEnv:
+        np.testing.assert_array_equal(obs["q"], q)
+        np.testing.assert_array_equal(obs["dq"], dq)
+        np.testing.assert_array_equal(obs["force"], r.force[:2])
+    else:
+        assert obs["force"][0] == r.force[0]
+    assert all(obs[k].dtype == np.float64 for k in obs) and obs in env.observation_space
+    assert not env._sane({**obs, "time": np.array([np.nan])})  # the base check on a copy
+    env.close()
+
+
+def test_episode_log_grows_past_the_horizon():
+    env = ImpactEnv(duration=2e-5)  # 2 steps, then 3 more
+    obs, _ = env.reset(seed=0)
+    for _ in range(5):
+        obs, _, _, _, info = env.step(np.zeros(1, np.float32))
+    log = env.unwrapped.episode_log
+    assert len(log["t"]) == 6 and log["in_contact"].dtype == bool
+    np.testing.assert_allclose(log["t"], np.arange(6) * 1e-5)
+    env.close()
+
+
+def test_noise_draw_is_generator_uniform():
+    """One draw per period reproduces rng.uniform(-b, b, n) for velocity then acceleration."""
+    env = ArmImpactEnv(duration=0.001, noise=True)
+    env.reset(seed=4)
+    rng = np.random.default_rng(11)
+    env.np_random = np.random.default_rng(11)
+    env._noise_draw()
+    np.testing.assert_array_equal(env._nv, rng.uniform(-0.01, 0.01, 3))
+    np.testing.assert_array_equal(env._na, rng.uniform(-10.0, 10.0, 3))
+    env.close()
+
+
+def test_held_damping_factor_cache_follows_the_impedance():
+    loop = ImpedanceLoop([1.0, 10.0], [4e5, 1.0], 0.0, 0.0, dt=1e-5)
+    for M, B in ((1.0, 4e5), (10.0, 4e5), (1.0, 4e5), (1.0, 2.0)):
+        a = loop.accel([0.0, 0.0], [0.1, 0.1], [0.0, 0.0], [M, 10.0], [B, 1.0])
+        expected = -np.array([B, 1.0]) * 0.1 / [M, 10.0]
+        expected = expected * held_damping_factor(np.array([B, 1.0]) * 1e-5 / [M, 10.0])
+        np.testing.assert_array_equal(a, expected)
+
+
+def test_planar_arm_decoupling_closed_form_matches_newton_euler():
+    from contactgym.controllers.impedance import PlanarArmPlant, solve3
+    from contactgym.models.arms import PlanarA465Model
+
+    model = PlanarA465Model()
+    plant = PlanarArmPlant(model)
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        q, dq = rng.normal(size=3), 3 * rng.normal(size=3)
+        xdd, F = 100 * rng.normal(size=3), np.r_[100 * rng.normal(size=2), 0.0]
+        np.testing.assert_allclose(
+            plant.jacobian_dot_dq(q, dq), model.jacobian_dot(q, dq) @ dq, rtol=1e-12, atol=1e-12
+        )
+        J = model.jacobian(q)
+        qdd = np.linalg.solve(J, xdd - model.jacobian_dot(q, dq) @ dq)
+        np.testing.assert_allclose(solve3(J, xdd), np.linalg.solve(J, xdd), rtol=1e-10)
+        ref = model.inverse_dynamics(q, dq, qdd) - J.T @ F  # (7) by RNEA
+        got = plant.torque({"q": q, "dq": dq}, xdd, F)
+        np.testing.assert_allclose(got, ref, rtol=1e-11, atol=1e-9)
+    with pytest.raises(np.linalg.LinAlgError):
+        solve3(np.ones((3, 3)), np.ones(3))
