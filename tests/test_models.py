@@ -62,6 +62,11 @@ def test_planar_closed_form_matches_table_model(rng):
         np.testing.assert_allclose(closed.gravity(q), table.gravity(q), atol=1e-12)
         np.testing.assert_allclose(closed.jacobian(q), table.jacobian(q), atol=1e-12)
         np.testing.assert_allclose(closed.fk(q), table.fk(q), atol=1e-12)
+        u, ddq = rng.normal(size=3), rng.normal(size=3)
+        np.testing.assert_allclose(closed.jacobian_dot(q, u), table.jacobian_dot(q, u), atol=1e-12)
+        np.testing.assert_allclose(
+            closed.inverse_dynamics(q, dq, ddq), table.inverse_dynamics(q, dq, ddq), atol=1e-10
+        )
 
 
 def test_thesis_oracles():

@@ -453,6 +453,34 @@ class PlanarA465Model(ArmModel):
             ]
         )
 
+    def jacobian_dot(self, q, u):
+        """Closed-form dJ/dt along u (dq = u) of the analytic Jacobian, (3, 3)."""
+        a1, a2, a3 = self.a
+        w1, w12 = u[0], u[0] + u[1]
+        w123 = w12 + u[2]
+        q12, q123 = q[0] + q[1], q[0] + q[1] + q[2]
+        c1, c12, c123 = np.cos(q[0]), np.cos(q12), np.cos(q123)
+        s1, s12, s123 = np.sin(q[0]), np.sin(q12), np.sin(q123)
+        r3, r2 = a3 * c123 * w123, a2 * c12 * w12
+        t3, t2 = a3 * s123 * w123, a2 * s12 * w12
+        return np.array(
+            [
+                [-a1 * c1 * w1 - r2 - r3, -r2 - r3, -r3],
+                [-a1 * s1 * w1 - t2 - t3, -t2 - t3, -t3],
+                [0.0, 0.0, 0.0],
+            ]
+        )
+
+    def inverse_dynamics(self, q, dq, ddq):
+        """H ddq + C dq + D dq + g from the closed forms (2.8)."""
+        dq = np.asarray(dq, float)
+        return (
+            self.mass_matrix(q) @ ddq
+            + self.coriolis_matrix(q, dq) @ dq
+            + self.D @ dq
+            + self.gravity(q)
+        )
+
     def ik(self, x, elbow_up: bool = True):
         """[B.6-B.14] closed-form IK of (x, y, phi); elbow up takes sin q2 < 0."""
         a1, a2, a3 = self.a
