@@ -381,7 +381,7 @@ class ImpactEnv(_ImpactEnv):
 
     physics = PhysicsSettings(dt=1e-5, steps_per_control=1, contact_slop=0.0)
     normal_axis = 0
-    camera = {"eye": (0.3, -0.5, 0.2), "target": (0.05, 0.0, 0.0), "up": (0.0, 0.0, 1.0)}
+    camera = {"eye": (-0.12, -0.32, 0.1), "target": (0.0, 0.0, 0.0), "up": (0.0, 0.0, 1.0)}
 
     def _build_spaces(self):
         self.model = SliderModel()
