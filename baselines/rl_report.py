@@ -6,9 +6,9 @@
 Experiments (each run trains with ``baselines.train`` within the stated wall-time budget):
 
 - ``impact_switching``: ``Impact-v0`` + ``ImpedanceSwitch`` (Discrete M_min/M_max, each decision
-  held for 10 control periods = 100 us, against the analytic law's 10 us), DQN, on randomised
-  walls (K_e log-uniform in [1e4, 1e6] N/m); scored on peak force and settling time against law
-  (37) (``mass_switching``) and ``fixed``.
+  held for 10 control periods = 100 us, where the analytic law decides every 10 us), DQN, on
+  randomised walls (K_e log-uniform in [1e4, 1e6] N/m); scored on peak force and settling time
+  against law (37) (``mass_switching``) and ``fixed``.
 - ``surface_gains``: ``SurfaceTracking-v0`` + ``GainSchedule`` over the four PID gains of
   ``pid_local`` (k_p, k_v, k_i, k_F), PPO, on ``"random"`` surfaces; scored on force and position
   errors against the tuned fixed gains.
@@ -42,11 +42,13 @@ EXPERIMENTS = {
             '{"duration": 0.05}',
             "--reset-options",
             '{"randomize": true}',
+            "--wrapper-kwargs",
+            '{"hold": 10}',
             "--compare",
             "fixed",
             "mass_switching",
         ],
-        "timesteps": 60_000,
+        "timesteps": 150_000,
         "eval_episodes": 10,
         "metrics": ["peak_force_N", "settling_time_ms", "overshoot_pct", "contact_losses"],
         "budget_s": 600,
