@@ -48,7 +48,7 @@ EXPERIMENTS = {
             "fixed",
             "mass_switching",
         ],
-        "timesteps": 150_000,
+        "timesteps": 100_000,
         "eval_episodes": 10,
         "metrics": ["peak_force_N", "settling_time_ms", "overshoot_pct", "contact_losses"],
         "budget_s": 600,

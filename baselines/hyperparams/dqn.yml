@@ -18,7 +18,7 @@ default:
 # impact switching: one decision per 10 us control period, 5000-step episodes (duration 0.05 s)
 contactgym/Impact-v0:
   policy: MultiInputPolicy
-  n_timesteps: 60000
+  n_timesteps: 100000
   n_envs: 1
   env_wrapper: contactgym.wrappers.ImpedanceSwitch
   normalize: true
