@@ -80,7 +80,7 @@ EXPERIMENTS = {
             "--compare",
             "pid_local",
         ],
-        "timesteps": 30_000,
+        "timesteps": 90_000,
         "eval_episodes": 10,
         "metrics": [
             "force_err_rms_N",

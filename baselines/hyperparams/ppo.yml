@@ -13,7 +13,7 @@ default:
 # gain scheduling of pid_local on random surfaces (4000-step episodes at T = 3 ms)
 contactgym/SurfaceTracking-v0:
   policy: MultiInputPolicy
-  n_timesteps: 30000
+  n_timesteps: 90000
   n_envs: 1
   env_wrapper: contactgym.wrappers.GainSchedule
   baseline: pid_local
