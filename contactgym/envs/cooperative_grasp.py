@@ -59,8 +59,8 @@ faces at the circle start, touching them) plus a seeded uniform offset of the st
 The box rests on a table (full) or in the fixture (circle).
 
 ## Episode End
-Terminated when the schedule ends (success if the box was never dropped), when the box is
-dropped (``info["dropped"] = True``: the box centre is more than 3 cm away from the midpoint of
+Truncated when the schedule ends (success if the box was never dropped); terminated when the box
+is dropped (``info["dropped"] = True``: the box centre is more than 3 cm away from the midpoint of
 the pads while grasped, or fell off the table), or when the physics is unstable
 (``info["unstable"]``). ``info["episode_metrics"]``: ``cart_err_rms_mm``, ``cart_err_max_mm``
 (both arms, constrained phase), ``cart_err_rms_circle_mm``, ``force_err_rms_N``/``force_err_max_N``
@@ -489,8 +489,9 @@ class CooperativeGraspEnv(ContactEnv):
         return float(r)
 
     def _task_done(self):
-        done = self._dropped or self.world.time >= self.schedule.duration - 1e-9
-        return bool(done), False
+        # dropping the box ends the task; the end of the schedule is a time limit
+        ended = self.world.time >= self.schedule.duration - 1e-9
+        return bool(self._dropped), bool(ended and not self._dropped)
 
     def step(self, action):
         obs, reward, terminated, truncated, info = super().step(action)
