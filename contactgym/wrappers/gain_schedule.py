@@ -12,6 +12,8 @@ from gymnasium import spaces
 
 import contactgym
 
+from .validation import unit_box_action
+
 
 class GainSchedule(gym.Wrapper, gym.utils.RecordConstructorArgs):
     """Action: ``Box(-1, 1, (k,))`` mapped onto k named gains of ``baseline``.
@@ -124,19 +126,6 @@ class GainSchedule(gym.Wrapper, gym.utils.RecordConstructorArgs):
         values = np.where(self.log, logs, linear)
         return dict(zip(self.gain_names, values.tolist(), strict=True))
 
-    def _check(self, action) -> np.ndarray:
-        try:
-            a = np.asarray(action, dtype=np.float64)
-        except (TypeError, ValueError):
-            raise ValueError(f"action must be numeric, got {action!r}") from None
-        if a.shape != self.action_space.shape:
-            raise ValueError(f"action has shape {a.shape}, expected {self.action_space.shape}")
-        if not np.all(np.isfinite(a)):
-            raise ValueError(f"action has non-finite entries: {a.tolist()}")
-        if np.any(np.abs(a) > 1.0 + 1e-6):
-            raise ValueError(f"action {a.tolist()} is outside [-1, 1]")
-        return np.clip(a, -1.0, 1.0)
-
     def _obs(self, obs):
         if self.observe_gains:
             obs = dict(obs)
@@ -152,7 +141,7 @@ class GainSchedule(gym.Wrapper, gym.utils.RecordConstructorArgs):
         return self._obs(obs), info
 
     def step(self, action):
-        a = self._check(action)
+        a = unit_box_action(action, self.action_space.shape)
         gains = self.gains_for(a)
         self.policy.set_gains(
             **{

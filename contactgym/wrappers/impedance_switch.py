@@ -14,6 +14,8 @@ from gymnasium import spaces
 
 import contactgym
 
+from .validation import unit_box_action
+
 _IMPACT_ENVS = ("ImpactEnv", "ArmImpactEnv")
 
 
@@ -107,14 +109,7 @@ class ImpedanceSwitch(gym.Wrapper, gym.utils.RecordConstructorArgs):
             if isinstance(a, bool) or a not in (0, 1):
                 raise ValueError(f"action must be 0 (M_min) or 1 (M_max), got {action!r}")
             return self.choices[int(a)], self.B_d
-        a = np.asarray(action, dtype=np.float64)
-        if a.shape != (2,):
-            raise ValueError(f"action has shape {a.shape}, expected (2,)")
-        if not np.all(np.isfinite(a)):
-            raise ValueError(f"action has non-finite entries: {a.tolist()}")
-        if np.any(np.abs(a) > 1.0 + 1e-6):
-            raise ValueError(f"action {a.tolist()} is outside [-1, 1]")
-        u = (np.clip(a, -1.0, 1.0) + 1.0) / 2.0
+        u = (unit_box_action(action, (2,)) + 1.0) / 2.0
         M, B = np.exp(self.log_low + u * (self.log_high - self.log_low))
         return float(M), float(B)
 
