@@ -630,3 +630,7 @@ def evaluation_cases(quick: bool = False) -> list[dict]:
             }
         )
     return cases
+
+
+# the module docstring (Gymnasium's sections) is the env's manual
+CooperativeGraspEnv.__doc__ = __doc__

@@ -778,3 +778,7 @@ def evaluation_cases(quick: bool = False) -> list[dict]:
                 }
             )
     return out
+
+
+# the module docstring (Gymnasium's sections) is the env's manual
+SurfaceTrackingEnv.__doc__ = __doc__
