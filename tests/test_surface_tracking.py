@@ -13,7 +13,6 @@ from contactgym.controllers.base import torque_to_action
 from contactgym.controllers.local_surface import LocalSurfaceEstimator
 from contactgym.controllers.surface_adaptive import (
     gain_bounded,
-    planar_jacobian_dot,
     regressor_W,
     spectral_norm_2x2,
 )
@@ -22,14 +21,13 @@ from contactgym.envs.surface_tracking import (
     _Log,
     _TrueGeometry,
     evaluation_cases,
-    quintic_scalar,
     random_surface_distribution,
     scenario_task,
 )
 from contactgym.models.arms import PlanarA465Model
 from contactgym.models.constraints import Circle
 from contactgym.models.projections import projections, rank1_projections
-from contactgym.models.trajectories import quintic
+from contactgym.models.trajectories import quintic, quintic_scalar
 
 ENV_ID = "contactgym/SurfaceTracking-v0"
 
@@ -208,9 +206,6 @@ def test_random_distribution_documented():
 
 
 def test_numpy_helpers():
-    m = PlanarA465Model()
-    q, u = np.array([0.3, -1.2, 0.4]), np.array([0.5, -0.2, 0.9])
-    np.testing.assert_allclose(planar_jacobian_dot(m.a, q, u), m.jacobian_dot(q, u), atol=1e-12)
     c = Circle(np.array([0.3, 0.1]), 0.28)
     x = c.point_at(60.0)
     np.testing.assert_allclose(regressor_W("circle", x, 0.1).T @ c.theta, c.grad(x), atol=1e-12)
@@ -224,7 +219,7 @@ def test_numpy_helpers():
 
 
 def _old_planar_jacobian_dot(a, q, dq):
-    """The array form the scalar planar_jacobian_dot replaced (cumulative sums)."""
+    """The array form the scalar PlanarA465Model.jacobian_dot replaced (cumulative sums)."""
     th, w = np.cumsum(q), np.cumsum(dq)
     rx = np.asarray(a) * np.cos(th) * w
     ry = np.asarray(a) * np.sin(th) * w
@@ -248,7 +243,7 @@ def test_fast_paths_are_bitwise_the_reference_code():
             torque_to_action(tau, m.torque_limit), np.clip(ratio, -1.0, 1.0).astype(np.float32)
         )
         q, u = rng.normal(size=3), rng.normal(size=3)
-        assert np.array_equal(planar_jacobian_dot(m.a, q, u), _old_planar_jacobian_dot(m.a, q, u))
+        assert np.array_equal(m.jacobian_dot(q, u), _old_planar_jacobian_dot(m.a, q, u))
         G = rng.normal(size=(2, 2)) * rng.choice([1e-3, 1.0, 100.0])
         np.testing.assert_allclose(spectral_norm_2x2(G), np.linalg.norm(G, 2), rtol=1e-7)
         svd = np.linalg.norm(G, 2)

@@ -338,17 +338,3 @@ def test_kvs_trade_off_short_version():
     low, high = metrics["paper_low_kvs"], metrics["paper_high_kvs"]
     assert high["slave_cart_err_transient_mm"] < low["slave_cart_err_transient_mm"]
     assert high["slave_force_err_transient_N"] > low["slave_force_err_transient_N"]
-
-
-def test_row_projections_are_the_foundation_projections_bitwise():
-    """The closed form used on the hot path gives exactly the foundation's J^+ and Q."""
-    from contactgym.controllers.teleoperation import _row_projections
-    from contactgym.models.projections import projections
-
-    rng = np.random.default_rng(0)
-    for _ in range(2000):
-        J_phi = rng.normal(size=(1, 3)) * rng.uniform(0.01, 1.0)
-        Jp, _, Q = projections(J_phi)
-        Jp2, Q2 = _row_projections(J_phi)
-        np.testing.assert_array_equal(Jp2, Jp)
-        np.testing.assert_array_equal(Q2, Q)

@@ -51,26 +51,6 @@ def regressor_W(kind, x, k=0.0):
     return np.array([[x[0], x[1] - k], [-1.0, 0.0]])
 
 
-def planar_jacobian_dot(a, q, dq):
-    """dJ/dt of the planar A465's analytic Jacobian (spec 1.1), (3, 3); a = (a1, a2, a3)."""
-    a1, a2, a3 = (float(v) for v in a)
-    q1, q2, q3 = (float(v) for v in q)
-    d1, d2, d3 = (float(v) for v in dq)
-    th1, th2 = q1, q1 + q2  # absolute link angles and rates (cumulative sums)
-    th3, w1, w2 = th2 + q3, d1, d1 + d2
-    w3 = w2 + d3
-    rx1, rx2, rx3 = a1 * math.cos(th1) * w1, a2 * math.cos(th2) * w2, a3 * math.cos(th3) * w3
-    ry1, ry2, ry3 = a1 * math.sin(th1) * w1, a2 * math.sin(th2) * w2, a3 * math.sin(th3) * w3
-    # column j collects the links j..3
-    return np.array(
-        [
-            [-(rx3 + rx2 + rx1), -(rx3 + rx2), -rx3],
-            [-(ry3 + ry2 + ry1), -(ry3 + ry2), -ry3],
-            [0.0, 0.0, 0.0],
-        ]
-    )
-
-
 def spectral_norm_2x2(M) -> float:
     """||M||_2 of a 2x2 matrix in closed form: sigma_max^2 = (S + sqrt(S^2 - 4 det^2))/2 with
     S the squared Frobenius norm (an SVD costs ~15 us). Relative error ~1e-8 (cancellation when
@@ -223,7 +203,7 @@ class SurfaceAdaptive(Policy):
         q_d = self.q_d = safe_ik(m, xd, q if self.q_d is None else self.q_d)
         Jd = m.jacobian(q_d)
         dq_d = np.linalg.solve(Jd, vd)
-        ddq_d = np.linalg.solve(Jd, ad - planar_jacobian_dot(m.a, q_d, dq_d) @ dq_d)
+        ddq_d = np.linalg.solve(Jd, ad - m.jacobian_dot(q_d, dq_d) @ dq_d)
         e, de = q - q_d, dq - dq_d
         pull = g["kp"] * e
         norm = np.linalg.norm(Q @ pull)

@@ -21,24 +21,13 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..models.projections import rank1_projections
 from ..models.trajectories import quintic, sine_force
 from .base import Policy, torque_to_action
 from .free_motion import FreeMotionLaw
 from .local_surface import LocalSurfaceEstimator
 
 # ----------------------------------------------------------------------------- slave
-
-
-_EYE3 = np.eye(3)
-
-
-def _row_projections(J_phi):
-    """(J_phi^+ (3, 1), Q (3, 3)) of one constraint row (2.20)-(2.21), the same arithmetic as
-    :func:`~contactgym.models.projections.projections` (bitwise, checked in the tests) without
-    its 1x1 ``np.linalg.inv``: J^+ = J^T (1 / J J^T), Q = I - J^+ J."""
-    j = J_phi[0]
-    Jp = (j * (1.0 / (j @ j)))[:, None]
-    return Jp, _EYE3 - Jp @ J_phi
 
 
 class SlaveLaw:
@@ -131,7 +120,7 @@ class SlaveLaw:
             q_d = q.copy() if self.q_d is None else self.q_d
             dq_d = np.zeros(3)
         self.q_d = q_d
-        _, Q = _row_projections(J_phi)
+        _, Q = rank1_projections(J_phi[0])
         e, de = q - q_d, dq - dq_d  # (4.12)
         self.int_q = self.int_q + T * e
         self.dF = self.dF + T * (lam - lam_ref)  # (4.13)
@@ -395,7 +384,7 @@ class MasterSide:
     def human_torque(self, q, dq, q_d, dq_d, lam_cmd) -> np.ndarray:
         """tau_h of the human model (4.8) with the [CORR] transpose (spec 7.17)."""
         g = self.g
-        _, Q = _row_projections(self.J_phi)
+        _, Q = rank1_projections(self.J_phi[0])
         tau = Q @ (g["k_vh"] * (dq - dq_d) + g["k_ph"] * (q - q_d) + g["k_ih"] * self.int_q)
         if self.contact:
             tau = tau + self.J_phi[0] * (
@@ -418,14 +407,14 @@ class MasterSide:
         g, T, zeta, wn = self.g, self.dt, self.g["zeta"], self.g["omega_n"]
         e = q - q_d
         self.int_q = self.int_q + T * e
-        Jp, Q = _row_projections(self.J_phi)
+        Jp, Q = rank1_projections(self.J_phi[0])
         dq = Q @ (dq_d - (g["k_ph"] * e + g["k_ih"] * self.int_q) / g["k_vh"])
         if self.contact:
             # lambda_v(t + T) = v_n (1 + 2 zeta w_n T + w_n^2 T^2) + w_n^2 int phi_v(t) = lambda*
             v_n = (self.lambda_star(lam_cmd) - wn**2 * self.int_phi) / (
                 1.0 + 2 * zeta * wn * T + (wn * T) ** 2
             )
-            dq = dq + Jp[:, 0] * v_n
+            dq = dq + Jp * v_n
         return dq
 
 
@@ -471,7 +460,7 @@ class HumanOperator(Policy):
             self.normal = f / mag  # (4.5)
         q, dq = obs["q_m"], obs["dq_m"]
         J_phi = (self.normal @ self.kin.jacobian(q))[None, :]
-        _, Q = _row_projections(J_phi)
+        _, Q = rank1_projections(J_phi[0])
         try:
             q_d = self.kin.ik(obs["x_goal"])
             dq_d = np.linalg.solve(self.kin.jacobian(q_d), obs["dx_goal"])

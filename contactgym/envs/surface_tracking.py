@@ -119,7 +119,7 @@ from gymnasium import spaces
 from .. import metrics as M
 from ..models.arms import A465_PLANAR, PlanarA465Model
 from ..models.constraints import Circle, Plane, Sphere, surface_from_dict
-from ..models.trajectories import sine_force
+from ..models.trajectories import quintic_scalar, sine_force
 from ..sim import (
     ContactParameters,
     ContactSensor,
@@ -171,18 +171,6 @@ class Task:
             n, x0 = self.surface.normal, self.surface.point
             return np.array([p, x0[1] - n[0] / n[1] * (p - x0[0])])
         return self.surface.point_at(np.rad2deg(p))
-
-
-def quintic_scalar(t: float, t_f: float):
-    """:func:`~contactgym.models.trajectories.quintic` from 0 to ``t_f`` for a scalar time, in
-    plain floats (the same operations in the same order, hence bitwise the same values; the
-    numpy version costs ~5 us per call on scalars, this one ~0.5 us)."""
-    u = min(max(t / t_f, 0.0), 1.0)
-    return (
-        u**3 * (10 - 15 * u + 6 * u**2),
-        30 * u**2 * (1 - u) ** 2 / t_f,
-        60 * u * (1 - u) * (1 - 2 * u) / t_f**2,
-    )
 
 
 def _circle_through(point, radius, k, center_x_near):

@@ -18,6 +18,8 @@ check against both the table model and PyBullet.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .chain import ChainModel, ChainSpec, LinkSpec
@@ -454,19 +456,21 @@ class PlanarA465Model(ArmModel):
         )
 
     def jacobian_dot(self, q, u):
-        """Closed-form dJ/dt along u (dq = u) of the analytic Jacobian, (3, 3)."""
-        a1, a2, a3 = self.a
-        w1, w12 = u[0], u[0] + u[1]
-        w123 = w12 + u[2]
-        q12, q123 = q[0] + q[1], q[0] + q[1] + q[2]
-        c1, c12, c123 = np.cos(q[0]), np.cos(q12), np.cos(q123)
-        s1, s12, s123 = np.sin(q[0]), np.sin(q12), np.sin(q123)
-        r3, r2 = a3 * c123 * w123, a2 * c12 * w12
-        t3, t2 = a3 * s123 * w123, a2 * s12 * w12
+        """Closed-form dJ/dt along u (dq = u) of the analytic Jacobian, (3, 3), on plain floats
+        (math.cos/sin equal numpy's here; ~10x cheaper than numpy on scalars)."""
+        a1, a2, a3 = (float(v) for v in self.a)
+        q1, q2, q3 = (float(v) for v in q)
+        d1, d2, d3 = (float(v) for v in u)
+        th1, th2 = q1, q1 + q2  # absolute link angles and rates (cumulative sums)
+        th3, w1, w2 = th2 + q3, d1, d1 + d2
+        w3 = w2 + d3
+        rx1, rx2, rx3 = a1 * math.cos(th1) * w1, a2 * math.cos(th2) * w2, a3 * math.cos(th3) * w3
+        ry1, ry2, ry3 = a1 * math.sin(th1) * w1, a2 * math.sin(th2) * w2, a3 * math.sin(th3) * w3
+        # column j collects the links j..3
         return np.array(
             [
-                [-a1 * c1 * w1 - r2 - r3, -r2 - r3, -r3],
-                [-a1 * s1 * w1 - t2 - t3, -t2 - t3, -t3],
+                [-(rx3 + rx2 + rx1), -(rx3 + rx2), -rx3],
+                [-(ry3 + ry2 + ry1), -(ry3 + ry2), -ry3],
                 [0.0, 0.0, 0.0],
             ]
         )

@@ -18,6 +18,18 @@ def quintic(t, t0: float = 0.0, tf: float = 1.0):
     return s, ds, dds
 
 
+def quintic_scalar(t: float, t_f: float):
+    """:func:`quintic` from 0 to ``t_f`` for a scalar time, in
+    plain floats (the same operations in the same order, hence bitwise the same values; the
+    numpy version costs ~5 us per call on scalars, this one ~0.5 us)."""
+    u = min(max(t / t_f, 0.0), 1.0)
+    return (
+        u**3 * (10 - 15 * u + 6 * u**2),
+        30 * u**2 * (1 - u) ** 2 / t_f,
+        60 * u * (1 - u) * (1 - 2 * u) / t_f**2,
+    )
+
+
 def quintic_segment(t, t0, tf, start, end):
     """Quintic interpolation between two points (arrays); returns (p, dp, ddp)."""
     start, end = np.asarray(start, float), np.asarray(end, float)
