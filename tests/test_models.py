@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from contactgym.models import arms
+from contactgym.models import chain as chain_mod
 from contactgym.models.arms import ROBOTS, PlanarA465Model, motor_terms
 from contactgym.models.urdf import assets_dir, chain_to_urdf
 from contactgym.sim import PhysicsSettings, Robot, World
@@ -48,6 +49,42 @@ def test_model_matches_pybullet(name, rng):
             )
     finally:
         world.close()
+
+
+def _twisted_chain():
+    """A made-up chain with rotated joint origins, an oblique axis and a prismatic joint (the
+    shipped robots have none of these)."""
+    L = chain_mod.LinkSpec
+    links = (
+        L(
+            "a",
+            "revolute",
+            (0.1, 0.0, 0.2),
+            (0.3, -0.2, 0.5),
+            (0, 0, 1),
+            2.0,
+            (0.1, 0, 0),
+            (1, 2, 3),
+        ),
+        L("b", "prismatic", (0.0, 0.3, 0.0), (0.0, 0.4, 0.0), (0.6, 0.0, 0.8), 1.5, (0, 0.1, 0)),
+        L("c", "revolute", (0.2, 0.0, 0.0), (1.0, 0.0, -0.7), (0, 1, 0), 1.0, (0.05, 0, 0.02)),
+        L("tip", "fixed", (0.1, 0.0, 0.0), (0.2, 0.1, 0.0)),
+    )
+    return chain_mod.ChainModel(chain_mod.ChainSpec("twisted", links, gravity=(0.0, 0.0, -9.81)))
+
+
+@pytest.mark.parametrize("name", [*sorted(ROBOTS), "twisted"])
+def test_rnea_float_path_matches_array_recursion(name, rng):
+    """The plain-float RNEA (real inputs) equals the numpy recursion it shortcuts (complex
+    inputs take that one) to rounding, also with rotated origins and prismatic joints."""
+    chain = _twisted_chain() if name == "twisted" else ROBOTS[name][1]().chain
+    for _ in range(20):
+        q, dq, ddq = rng.uniform(-3, 3, (3, chain.n))
+        fast = chain.rnea(q, dq, ddq)
+        reference = chain.rnea(q.astype(complex), dq, ddq)
+        assert fast.dtype == np.float64
+        np.testing.assert_allclose(fast, reference.real, rtol=1e-12, atol=1e-12)
+        assert not np.any(reference.imag)
 
 
 def test_planar_closed_form_matches_table_model(rng):

@@ -17,6 +17,7 @@ machine precision (no subtraction error), because every expression here is analy
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -102,6 +103,77 @@ def _rot_axis(axis, angle):
     return np.eye(3) + np.sin(angle) * kx + (1.0 - np.cos(angle)) * (kx @ kx)
 
 
+# plain-float 3-vector helpers of the rnea fast path (tuples; R is a row-major 9-tuple)
+def _add(a, b):
+    return (a[0] + b[0], a[1] + b[1], a[2] + b[2])
+
+
+def _sub(a, b):
+    return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
+
+
+def _scale(a, s):
+    return (a[0] * s, a[1] * s, a[2] * s)
+
+
+def _dot(a, b):
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def _cr(a, b):
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+def _mv(R, v):
+    return (
+        R[0] * v[0] + R[1] * v[1] + R[2] * v[2],
+        R[3] * v[0] + R[4] * v[1] + R[5] * v[2],
+        R[6] * v[0] + R[7] * v[1] + R[8] * v[2],
+    )
+
+
+def _mtv(R, v):
+    """R^T v."""
+    return (
+        R[0] * v[0] + R[3] * v[1] + R[6] * v[2],
+        R[1] * v[0] + R[4] * v[1] + R[7] * v[2],
+        R[2] * v[0] + R[5] * v[1] + R[8] * v[2],
+    )
+
+
+def _mm(A, B):
+    return tuple(
+        A[3 * i] * B[j] + A[3 * i + 1] * B[3 + j] + A[3 * i + 2] * B[6 + j]
+        for i in range(3)
+        for j in range(3)
+    )
+
+
+def _world_inertia_times(R, principal, v):
+    """(R diag(I) R^T) v without forming the matrix."""
+    b = _mtv(R, v)
+    return _mv(R, (principal[0] * b[0], principal[1] * b[1], principal[2] * b[2]))
+
+
+def _rot_axis_float(k, angle):
+    """Rodrigues' formula on floats, R = I + s K + (1 - c) K^2 (as :func:`_rot_axis`)."""
+    s, v = math.sin(angle), 1.0 - math.cos(angle)
+    kx, ky, kz = k
+    # K^2 = k k^T - |k|^2 I for the skew matrix K of k
+    n2 = kx * kx + ky * ky + kz * kz
+    return (
+        1.0 + v * (kx * kx - n2),
+        -s * kz + v * kx * ky,
+        s * ky + v * kx * kz,
+        s * kz + v * ky * kx,
+        1.0 + v * (ky * ky - n2),
+        -s * kx + v * ky * kz,
+        -s * ky + v * kz * kx,
+        s * kx + v * kz * ky,
+        1.0 + v * (kz * kz - n2),
+    )
+
+
 class ChainModel:
     """Kinematics and dynamics of a :class:`ChainSpec` (numpy, complex-step safe).
 
@@ -118,6 +190,22 @@ class ChainModel:
         self.g0 = np.asarray(spec.gravity, float)
         self.D = np.diag([spec.links[i].damping for i in self._movable])
         self._massive = [i for i, link in enumerate(spec.links) if link.mass > 0.0]
+        # the same table as plain-float tuples, for the scalar fast path of rnea
+        kinds = {"fixed": 0, "revolute": 1, "prismatic": 2}
+        self._float_links = [
+            (
+                kinds[link.joint],
+                tuple(float(v) for v in self._origin_p[i]),
+                None  # identity: skipped
+                if np.array_equal(self._origin_R[i], np.eye(3))
+                else tuple(float(v) for v in self._origin_R[i].ravel()),
+                tuple(float(v) for v in self._axis[i]),
+                tuple(float(v) for v in link.com),
+                tuple(float(v) for v in link.inertia),
+                float(link.mass),
+            )
+            for i, link in enumerate(spec.links)
+        ]
 
     # ----------------------------------------------------------------- kinematics
     def frames(self, q):
@@ -218,9 +306,12 @@ class ChainModel:
 
         One forward pass (link velocities and accelerations, the base accelerating at -g0 so
         gravity needs no separate term) and one backward pass (forces and moments). It is the
-        fast route to inverse dynamics and to g(q) = rnea(q, 0, 0); complex-step safe.
+        fast route to inverse dynamics and to g(q) = rnea(q, 0, 0); complex-step safe (real
+        inputs take :meth:`_rnea_float`, the same recursion on plain floats, ~8x faster).
         """
         dtype = np.result_type(np.asarray(q), np.asarray(dq), np.asarray(ddq), float)
+        if dtype == np.float64:
+            return np.array(self._rnea_float(q, dq, ddq))
         R = np.eye(3, dtype=dtype)
         p = np.zeros(3, dtype=dtype)
         w = np.zeros(3, dtype=dtype)
@@ -269,6 +360,55 @@ class ChainModel:
             elif joint == "prismatic":
                 k -= 1
                 tau[k] = z @ f_next
+        return tau
+
+    def _rnea_float(self, q, dq, ddq) -> list:
+        """:meth:`rnea` on plain floats: 3-vectors are tuples, rotations row-major 9-tuples
+        (numpy's per-call cost dominates on 3-vectors)."""
+        q, dq, ddq = ([float(v) for v in x] for x in (q, dq, ddq))
+        R = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
+        p = w = dw = (0.0, 0.0, 0.0)
+        a = tuple(-float(v) for v in self.g0)
+        links = []
+        k = 0
+        for kind, origin_p, origin_R, axis, com, inertia, mass in self._float_links:
+            p_joint = _add(p, _mv(R, origin_p))
+            if origin_R is not None:
+                R = _mm(R, origin_R)
+            z = None
+            if kind == 1:
+                R = _mm(R, _rot_axis_float(axis, q[k]))
+            if kind:
+                z = _mv(R, axis)
+            if kind == 2:
+                p_joint = _add(p_joint, _scale(z, q[k]))
+            d = _sub(p_joint, p)
+            a = _add(a, _add(_cr(dw, d), _cr(w, _cr(w, d))))
+            if kind == 1:
+                dw = _add(dw, _add(_scale(z, ddq[k]), _cr(w, _scale(z, dq[k]))))
+                w = _add(w, _scale(z, dq[k]))
+                k += 1
+            elif kind == 2:
+                a = _add(a, _add(_scale(z, ddq[k]), _scale(_cr(w, _scale(z, dq[k])), 2.0)))
+                k += 1
+            p = p_joint
+            c = _mv(R, com)
+            force = _scale(_add(a, _add(_cr(dw, c), _cr(w, _cr(w, c)))), mass)
+            Iw = _world_inertia_times(R, inertia, w)
+            moment = _add(_world_inertia_times(R, inertia, dw), _cr(w, Iw))
+            links.append((kind, p, z, c, force, moment))
+        tau = [0.0] * self.n
+        f_next = n_next = (0.0, 0.0, 0.0)
+        p_next = None
+        for kind, p, z, c, force, moment in reversed(links):
+            n = _add(_add(moment, _cr(c, force)), n_next)
+            if p_next is not None:
+                n = _add(n, _cr(_sub(p_next, p), f_next))
+            f_next = _add(force, f_next)
+            n_next, p_next = n, p
+            if kind:
+                k -= 1
+                tau[k] = _dot(z, n if kind == 1 else f_next)
         return tau
 
     def inverse_dynamics(self, q, dq, ddq):
