@@ -163,6 +163,21 @@ def test_jacobian_dot_matches_finite_difference(rng):
     np.testing.assert_allclose(model.jacobian_dot(q, u), fd, atol=1e-7)
 
 
+@pytest.mark.parametrize("name", ["a465_spatial", "a255_spatial_pad", "haptic_master"])
+def test_anthropomorphic_closed_forms_match_the_table_model_on_a_moved_base(name, rng):
+    """fk, J, dJ/dt (closed form) and IK of the spatial arms against the table model (complex
+    step for dJ/dt), with the base moved and turned."""
+    spec = ROBOTS[name][0]()
+    model = arms.AnthropomorphicModel(spec, base_xyz=(0.4, -0.2, 0.1), base_yaw=2.0)
+    table = arms.ArmModel(spec, base_xyz=(0.4, -0.2, 0.1), base_yaw=2.0)
+    for _ in range(20):
+        q, u = rng.uniform(-2, 2, 3), rng.normal(size=3)
+        np.testing.assert_allclose(model.fk(q), table.fk(q), atol=1e-12)
+        np.testing.assert_allclose(model.jacobian(q), table.jacobian(q), atol=1e-12)
+        np.testing.assert_allclose(model.jacobian_dot(q, u), table.jacobian_dot(q, u), atol=1e-12)
+        np.testing.assert_allclose(model.fk(model.ik(model.fk(q))), model.fk(q), atol=1e-9)
+
+
 def test_shipped_urdfs_are_generated_from_the_tables():
     for name, (spec_fn, _) in ROBOTS.items():
         shipped = (assets_dir() / f"{name}.urdf").read_text()

@@ -426,14 +426,19 @@ class PlanarA465Model(ArmModel):
             p[8:11] += reflected_damping
         return p
 
+    # The closed forms below run on plain floats with the math module (bitwise equal to numpy's
+    # cos/sin on this project's machine, several times cheaper on scalars).
     def fk(self, q):
         """[B.4-B.5] (x, y, phi)."""
-        a1, a2, a3 = self.a
-        q1, q12, q123 = q[0], q[0] + q[1], q[0] + q[1] + q[2]
+        a1, a2, a3 = self.a.tolist()
+        q1, q2, q3 = _floats3(q)
+        q12 = q1 + q2
+        q123 = q12 + q3
+        bx, by, _ = self.base_xyz.tolist()
         return np.array(
             [
-                self.base_xyz[0] + a1 * np.cos(q1) + a2 * np.cos(q12) + a3 * np.cos(q123),
-                self.base_xyz[1] + a1 * np.sin(q1) + a2 * np.sin(q12) + a3 * np.sin(q123),
+                bx + a1 * math.cos(q1) + a2 * math.cos(q12) + a3 * math.cos(q123),
+                by + a1 * math.sin(q1) + a2 * math.sin(q12) + a3 * math.sin(q123),
                 q123,
             ]
         )
@@ -444,9 +449,12 @@ class PlanarA465Model(ArmModel):
 
     def jacobian(self, q):
         """Analytic Jacobian of (x, y, phi) (spec 1.1); det J = a1 a2 sin q2."""
-        a1, a2, a3 = self.a
-        s1, s12, s123 = np.sin(q[0]), np.sin(q[0] + q[1]), np.sin(q[0] + q[1] + q[2])
-        c1, c12, c123 = np.cos(q[0]), np.cos(q[0] + q[1]), np.cos(q[0] + q[1] + q[2])
+        a1, a2, a3 = self.a.tolist()
+        q1, q2, q3 = _floats3(q)
+        q12 = q1 + q2
+        q123 = q12 + q3
+        s1, s12, s123 = math.sin(q1), math.sin(q12), math.sin(q123)
+        c1, c12, c123 = math.cos(q1), math.cos(q12), math.cos(q123)
         return np.array(
             [
                 [-a1 * s1 - a2 * s12 - a3 * s123, -a2 * s12 - a3 * s123, -a3 * s123],
@@ -458,9 +466,9 @@ class PlanarA465Model(ArmModel):
     def jacobian_dot(self, q, u):
         """Closed-form dJ/dt along u (dq = u) of the analytic Jacobian, (3, 3), on plain floats
         (math.cos/sin equal numpy's here; ~10x cheaper than numpy on scalars)."""
-        a1, a2, a3 = (float(v) for v in self.a)
-        q1, q2, q3 = (float(v) for v in q)
-        d1, d2, d3 = (float(v) for v in u)
+        a1, a2, a3 = self.a.tolist()
+        q1, q2, q3 = _floats3(q)
+        d1, d2, d3 = _floats3(u)
         th1, th2 = q1, q1 + q2  # absolute link angles and rates (cumulative sums)
         th3, w1, w2 = th2 + q3, d1, d1 + d2
         w3 = w2 + d3
@@ -500,8 +508,9 @@ class PlanarA465Model(ArmModel):
 
     def mass_matrix(self, q):
         """[B.16-B.24]."""
-        p = self.p
-        c2, c3, c23 = np.cos(q[1]), np.cos(q[2]), np.cos(q[1] + q[2])
+        p = self.p.tolist()
+        _, q2, q3 = _floats3(q)
+        c2, c3, c23 = math.cos(q2), math.cos(q3), math.cos(q2 + q3)
         h11 = p[0] + 2 * p[3] * c2 + 2 * p[4] * c23 + 2 * p[5] * c3
         h12 = p[6] + p[3] * c2 + p[4] * c23 + 2 * p[5] * c3
         h13 = p[7] + p[4] * c23 + p[5] * c3
@@ -511,9 +520,10 @@ class PlanarA465Model(ArmModel):
 
     def coriolis_matrix(self, q, dq):
         """Christoffel C of spec 1.2 [CORR of B.25-B.33]."""
-        p = self.p
-        s2, s3, s23 = np.sin(q[1]), np.sin(q[2]), np.sin(q[1] + q[2])
-        d1, d2, d3 = dq
+        p = self.p.tolist()
+        _, q2, q3 = _floats3(q)
+        s2, s3, s23 = math.sin(q2), math.sin(q3), math.sin(q2 + q3)
+        d1, d2, d3 = _floats3(dq)
         a = p[3] * s2 + p[4] * s23
         b = p[4] * s23 + p[5] * s3
         c = p[5] * s3
@@ -527,10 +537,15 @@ class PlanarA465Model(ArmModel):
 
     def gravity(self, q):
         """[B.35] with g0 = 9.81 along -y."""
-        p = self.p
-        c1, c12, c123 = np.cos(q[0]), np.cos(q[0] + q[1]), np.cos(q[0] + q[1] + q[2])
-        return G0 * np.array(
-            [p[11] * c1 + p[12] * c12 + p[13] * c123, p[12] * c12 + p[13] * c123, p[13] * c123]
+        p = self.p.tolist()
+        q1, q2, q3 = _floats3(q)
+        c1, c12, c123 = math.cos(q1), math.cos(q1 + q2), math.cos(q1 + q2 + q3)
+        return np.array(
+            [
+                G0 * (p[11] * c1 + p[12] * c12 + p[13] * c123),
+                G0 * (p[12] * c12 + p[13] * c123),
+                G0 * (p[13] * c123),
+            ]
         )
 
     def regressor(self, q, dq, v, u):
@@ -560,6 +575,13 @@ class PlanarA465Model(ArmModel):
         return Y
 
 
+def _floats3(v):
+    """A 3-vector as three plain floats (a list or an ndarray)."""
+    if isinstance(v, np.ndarray):
+        return v.tolist()
+    return float(v[0]), float(v[1]), float(v[2])
+
+
 def motor_terms():
     """Reflected motor inertia r^2 Jm, damping r^2 (fm + Ka Kb / Ra), and volts per N m [B.36-B.39].
 
@@ -573,55 +595,92 @@ def motor_terms():
 
 
 class AnthropomorphicModel(ArmModel):
-    """An RRR arm from :func:`_anthropomorphic_spec` with closed-form IK (elbow up)."""
+    """An RRR arm from :func:`_anthropomorphic_spec` with closed-form kinematics and IK (elbow
+    up), on plain floats (the tests check them against the table model and PyBullet)."""
 
     def __init__(self, spec: ChainSpec, base_xyz=(0, 0, 0), base_yaw=0.0):
         super().__init__(spec, task="position", base_xyz=base_xyz, base_yaw=base_yaw)
-        self.d1, self.a2, self.a3 = (spec.extra[k] for k in ("d1", "a2", "a3"))
+        self.d1, self.a2, self.a3 = (float(spec.extra[k]) for k in ("d1", "a2", "a3"))
+        self._R = self.base_R.ravel().tolist()
+        self._b = self.base_xyz.tolist()
+
+    def _rotate(self, x, y, z):
+        """R_base (x, y, z) as three floats."""
+        R = self._R
+        return (
+            R[0] * x + R[1] * y + R[2] * z,
+            R[3] * x + R[4] * y + R[5] * z,
+            R[6] * x + R[7] * y + R[8] * z,
+        )
+
+    def _rotate_columns(self, J):
+        """R_base J for a (3, 3) nested list J, as an array."""
+        cols = [self._rotate(J[0][j], J[1][j], J[2][j]) for j in range(3)]
+        return np.array([[cols[0][i], cols[1][i], cols[2][i]] for i in range(3)])
 
     def fk(self, q):
         """Tip position in the world: r = a2 c2 + a3 c23, z = d1 + a2 s2 + a3 s23,
         p = base + R_base (r c1, r s1, z) (joint 1 about +z, joints 2-3 about -y)."""
-        q23 = q[1] + q[2]
-        r = self.a2 * np.cos(q[1]) + self.a3 * np.cos(q23)
-        z = self.d1 + self.a2 * np.sin(q[1]) + self.a3 * np.sin(q23)
-        return self.base_xyz + self.base_R @ np.array([r * np.cos(q[0]), r * np.sin(q[0]), z])
+        q1, q2, q3 = _floats3(q)
+        q23 = q2 + q3
+        r = self.a2 * math.cos(q2) + self.a3 * math.cos(q23)
+        z = self.d1 + self.a2 * math.sin(q2) + self.a3 * math.sin(q23)
+        x, y, z = self._rotate(r * math.cos(q1), r * math.sin(q1), z)
+        b = self._b
+        return np.array([b[0] + x, b[1] + y, b[2] + z])
 
     tip_position = fk
 
-    def jacobian(self, q):
-        """Closed-form d fk / dq in the world frame, (3, 3); complex-step safe."""
-        c1, s1 = np.cos(q[0]), np.sin(q[0])
-        c2, s2 = np.cos(q[1]), np.sin(q[1])
-        c23, s23 = np.cos(q[1] + q[2]), np.sin(q[1] + q[2])
+    def _terms(self, q):
+        q1, q2, q3 = _floats3(q)
+        c1, s1 = math.cos(q1), math.sin(q1)
+        c2, s2 = math.cos(q2), math.sin(q2)
+        c23, s23 = math.cos(q2 + q3), math.sin(q2 + q3)
         r = self.a2 * c2 + self.a3 * c23
-        dr2, dr3 = -self.a2 * s2 - self.a3 * s23, -self.a3 * s23
-        J = np.array(
-            [
-                [-r * s1, dr2 * c1, dr3 * c1],
-                [r * c1, dr2 * s1, dr3 * s1],
-                [0.0 * r, r, self.a3 * c23],
-            ]
-        )
-        return self.base_R @ J
+        dr2, dr3 = -self.a2 * s2 - self.a3 * s23, -self.a3 * s23  # dr/dq2, dr/dq3
+        return c1, s1, c2, s2, c23, s23, r, dr2, dr3
+
+    def jacobian(self, q):
+        """Closed-form d fk / dq in the world frame, (3, 3)."""
+        c1, s1, _, _, c23, _, r, dr2, dr3 = self._terms(q)
+        J = [[-r * s1, dr2 * c1, dr3 * c1], [r * c1, dr2 * s1, dr3 * s1], [0.0, r, self.a3 * c23]]
+        return self._rotate_columns(J)
 
     def jacobian_dot(self, q, u):
-        """Derivative of the Jacobian along u (dJ/dt when dq = u), complex step, (3, 3)."""
-        qc = np.asarray(q, float) + 1e-30j * np.asarray(u, float)
-        return self.jacobian(qc).imag / 1e-30
+        """dJ/dt along u (dq = u) of :meth:`jacobian`, in closed form, (3, 3)."""
+        c1, s1, c2, s2, c23, s23, r, dr2, dr3 = self._terms(q)
+        u1, u2, u3 = _floats3(u)
+        u23 = u2 + u3
+        a2, a3 = self.a2, self.a3
+        r_dot = dr2 * u2 + dr3 * u3
+        dr2_dot = -a2 * c2 * u2 - a3 * c23 * u23
+        dr3_dot = -a3 * c23 * u23
+        J = [
+            [-r_dot * s1 - r * c1 * u1, dr2_dot * c1 - dr2 * s1 * u1, dr3_dot * c1 - dr3 * s1 * u1],
+            [r_dot * c1 - r * s1 * u1, dr2_dot * s1 + dr2 * c1 * u1, dr3_dot * s1 + dr3 * c1 * u1],
+            [0.0, r_dot, -a3 * s23 * u23],
+        ]
+        return self._rotate_columns(J)
 
     def ik(self, x, elbow_up: bool = True):
         """Tip position (world) -> q; elbow up (q3 < 0 with the -y joint axes)."""
-        p = self.base_R.T @ (np.asarray(x, float) - self.base_xyz)
-        q1 = np.arctan2(p[1], p[0])
-        r = np.hypot(p[0], p[1])
-        z = p[2] - self.d1
-        c3 = (r**2 + z**2 - self.a2**2 - self.a3**2) / (2 * self.a2 * self.a3)
+        px, py, pz = _floats3(x)
+        b, R = self._b, self._R
+        dx, dy, dz = px - b[0], py - b[1], pz - b[2]
+        # p = R_base^T (x - base)
+        p0 = R[0] * dx + R[3] * dy + R[6] * dz
+        p1 = R[1] * dx + R[4] * dy + R[7] * dz
+        p2 = R[2] * dx + R[5] * dy + R[8] * dz
+        a2, a3 = self.a2, self.a3
+        q1 = math.atan2(p1, p0)
+        r = math.hypot(p0, p1)
+        z = p2 - self.d1
+        c3 = (r**2 + z**2 - a2**2 - a3**2) / (2 * a2 * a3)
         if abs(c3) > 1.0:
             raise ValueError(f"point {tuple(np.round(x, 4))} is out of reach of {self.spec.name}")
-        s3 = -np.sqrt(1.0 - c3**2) if elbow_up else np.sqrt(1.0 - c3**2)
-        q3 = np.arctan2(s3, c3)
-        q2 = np.arctan2(z, r) - np.arctan2(self.a3 * s3, self.a2 + self.a3 * c3)
+        s3 = -math.sqrt(1.0 - c3**2) if elbow_up else math.sqrt(1.0 - c3**2)
+        q3 = math.atan2(s3, c3)
+        q2 = math.atan2(z, r) - math.atan2(a3 * s3, a2 + a3 * c3)
         return np.array([q1, q2, q3])
 
 
