@@ -85,6 +85,8 @@ class ContactEnv(gym.Env):
         self._last_render_wall = None
         self._obs_bounds = None  # flattened observation bounds, built on first use
         self._action_bounds = None
+        self._obs_slices = None  # (key, slice) of each Dict entry in a packed buffer
+        self._flat = self._obs_cur = None
 
     # ------------------------------------------------------------------ hooks
     def _build(self, options: dict) -> None:
@@ -174,7 +176,8 @@ class ContactEnv(gym.Env):
         if isinstance(space, spaces.Box):
             if a.shape != space.shape:
                 raise ValueError(f"action has shape {a.shape}, expected {space.shape}")
-            if not np.isfinite(a).all():
+            # a finite a.a proves every entry finite (one call); only otherwise look closer
+            if not (a.ndim == 1 and math.isfinite(a @ a)) and not np.isfinite(a).all():
                 raise ValueError(
                     f"action has non-finite entries (NaN or inf) at indices "
                     f"{np.flatnonzero(~np.isfinite(a)).tolist()}: {a.tolist()}"
@@ -221,16 +224,40 @@ class ContactEnv(gym.Env):
 
     def _sane(self, obs) -> bool:
         """Finite, within +-``max_abs_observation`` and inside the finite bounds of the space: an
-        observation that breaks these means the physics blew up. One vectorised check per step."""
+        observation that breaks these means the physics blew up. One vectorised check per step
+        (on the packed buffer when the observation came from :meth:`_pack`)."""
         if self._obs_bounds is None:
             self._obs_bounds = self._flat_bounds()
         keys, low, high = self._obs_bounds
-        try:
-            flat = np.concatenate([obs[k] for k in keys]) if keys else np.ravel(obs)
-        except ValueError:  # entries that are not 1-D
-            flat = np.concatenate([np.ravel(obs[k]) for k in keys])
+        if obs is self._obs_cur:
+            flat = self._flat
+        else:
+            try:
+                flat = np.concatenate([obs[k] for k in keys]) if keys else np.ravel(obs)
+            except ValueError:  # entries that are not 1-D
+                flat = np.concatenate([np.ravel(obs[k]) for k in keys])
         # NaN fails both comparisons, so this also catches non-finite entries
         return bool(((flat >= low) & (flat <= high)).all())
+
+    # ------------------------------------------------------ packed observations
+    def _obs_layout(self) -> tuple[list, int]:
+        """(key, slice) of each entry of the Dict observation space in one flat float64 buffer,
+        in the space's (sorted) key order, and the buffer size. 1-D Box entries only."""
+        if self._obs_slices is None:
+            slices, start = [], 0
+            for k, box in self.observation_space.spaces.items():
+                size = int(np.prod(box.shape))
+                slices.append((k, slice(start, start + size)))
+                start += size
+            self._obs_slices, self._obs_size = slices, start
+        return self._obs_slices, self._obs_size
+
+    def _pack(self, flat: np.ndarray) -> dict:
+        """The observation dict of views into ``flat`` (laid out by :meth:`_obs_layout`): one
+        allocation per step, and :meth:`_sane` checks ``flat`` without re-flattening."""
+        self._flat = flat
+        self._obs_cur = obs = {k: flat[s] for k, s in self._obs_layout()[0]}
+        return obs
 
     def _flat_bounds(self):
         space = self.observation_space
