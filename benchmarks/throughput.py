@@ -1,6 +1,7 @@
 """Throughput of every env against raw PyBullet stepping of the same scene.
 
     python -m benchmarks.throughput [--env ID ...] [--steps N] [--json FILE]
+    python -m benchmarks.throughput --markdown FILE [--before FILE]   (README table from JSON)
 
 For each env, measured in one run side by side:
   (a) env steps/s, physics steps/s and real-time factor with random actions;
@@ -9,7 +10,8 @@ For each env, measured in one run side by side:
       torque command (the World's pre-step callbacks), nothing else;
 the overhead ratios (env wall time per physics step) / (raw wall time per physics step),
 AsyncVectorEnv with 2 workers vs 1, env creation time (make + first reset) and resident memory
-per env. Timings depend on the machine: the JSON names it.
+per env (the env module's one-time import is timed apart, ``import_s``). Timings depend on the
+machine: the JSON names it.
 """
 
 from __future__ import annotations
@@ -21,11 +23,19 @@ import platform
 import resource
 import time
 from functools import partial
+from importlib import import_module
 
 import gymnasium as gym
 import numpy as np
 
 import contactgym
+
+#: issue 8's targets: overhead ratio with random actions, with the baseline, creation time (s)
+TARGETS = {"overhead_ratio_random": 2.0, "overhead_ratio_baseline": 3.0, "make_s": 0.5}
+
+
+def targets_met(record: dict) -> bool:
+    return all(record[k] <= v for k, v in TARGETS.items())
 
 
 def _rss_mb() -> float:
@@ -90,6 +100,10 @@ def _vector_rate(env_id: str, n: int, steps: int) -> float:
 
 
 def measure(env_id: str, steps: int, vector: bool = True) -> dict:
+    # the env's module (and what it imports) once per process, timed apart from creation
+    t0 = time.perf_counter()
+    import_module(gym.spec(env_id).entry_point.split(":")[0])
+    import_s = time.perf_counter() - t0
     t0 = time.perf_counter()
     env = gym.make(env_id)
     env.reset(seed=0)
@@ -134,6 +148,7 @@ def measure(env_id: str, steps: int, vector: bool = True) -> dict:
         "overhead_ratio_random": (random_wall / physics) / (raw_wall / physics),
         "overhead_ratio_baseline": (baseline_wall / physics) / (raw_wall / physics),
         "make_s": make_s,
+        "import_s": import_s,
         "rss_mb": rss_mb,
     }
     if vector:
@@ -146,13 +161,55 @@ def measure(env_id: str, steps: int, vector: bool = True) -> dict:
     return record
 
 
+def _ms(dt: float) -> str:
+    return f"{dt * 1e3:g} ms"
+
+
+def markdown_table(records: list[dict], before: list[dict] | None = None) -> str:
+    """The README's throughput table from the benchmark's JSON records (``before``: an earlier
+    run's records, shown next to the overhead ratios)."""
+    old = {r["env"]: r for r in before or []}
+    head = (
+        "| env | physics step x steps per control | env steps/s | real-time factor | "
+        "overhead, random | overhead, baseline in loop | AsyncVectorEnv x2 | make + reset (s) | "
+        "targets met |"
+    )
+    lines = [head, "|" + "---|" * 9]
+    for r in records:
+        ratios = []
+        for key in ("overhead_ratio_random", "overhead_ratio_baseline"):
+            cell = f"{r[key]:.2f}"
+            if r["env"] in old:
+                cell += f" ({old[r['env']][key]:.2f})"
+            ratios.append(cell)
+        n = int(round(r["control_dt"] / r["physics_dt"]))
+        lines.append(
+            f"| `{r['env'].split('/')[-1]}` | {_ms(r['physics_dt'])} x {n} | "
+            f"{r['env_steps_per_s']:.0f} | {r['realtime_factor']:.2g} | {ratios[0]} | "
+            f"{ratios[1]} | {r['vector_speedup_2']:.2f} | {r['make_s']:.3f} | "
+            f"{'yes' if targets_met(r) else 'no'} |"
+        )
+    return "\n".join(lines)
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--env", nargs="+", default=None)
     p.add_argument("--steps", type=int, default=2000, help="env steps per measurement")
     p.add_argument("--json", default=None, help="write the records to this file")
     p.add_argument("--no-vector", action="store_true", help="skip the AsyncVectorEnv check")
+    p.add_argument("--markdown", metavar="FILE", help="print the table of a JSON file and exit")
+    p.add_argument("--before", metavar="FILE", help="with --markdown: earlier records to compare")
     args = p.parse_args(argv)
+    if args.markdown:
+        with open(args.markdown) as f:
+            records = json.load(f)
+        before = None
+        if args.before:
+            with open(args.before) as f:
+                before = json.load(f)
+        print(markdown_table(records, before))
+        return 0
     ids = args.env or contactgym.env_ids()
     machine = (
         f"{platform.machine()} {os.cpu_count()} cores, {platform.python_version()}, "
@@ -162,17 +219,18 @@ def main(argv=None) -> int:
     print(f"machine: {machine}")
     print(
         f"{'env':34s} {'steps/s':>9s} {'phys/s':>9s} {'RTF':>7s} {'ovh rnd':>8s} "
-        f"{'ovh base':>8s} {'vec x2':>7s} {'make s':>7s} {'MB':>6s}"
+        f"{'ovh base':>8s} {'vec x2':>7s} {'make s':>7s} {'MB':>6s} targets"
     )
     for env_id in ids:
         r = measure(env_id, args.steps, vector=not args.no_vector)
         r["machine"] = machine
+        r["targets_met"] = targets_met(r)
         records.append(r)
         print(
             f"{env_id:34s} {r['env_steps_per_s']:9.0f} {r['physics_steps_per_s']:9.0f} "
             f"{r['realtime_factor']:7.1f} {r['overhead_ratio_random']:8.2f} "
             f"{r['overhead_ratio_baseline']:8.2f} {r['vector_speedup_2']:7.2f} "
-            f"{r['make_s']:7.3f} {r['rss_mb']:6.1f}"
+            f"{r['make_s']:7.3f} {r['rss_mb']:6.1f} {'met' if r['targets_met'] else 'MISSED'}"
         )
     if args.json:
         with open(args.json, "w") as f:
