@@ -2,6 +2,7 @@
 
     python -m benchmarks.throughput [--env ID ...] [--steps N] [--json FILE]
     python -m benchmarks.throughput --markdown FILE [--before FILE]   (README table from JSON)
+    python -m benchmarks.throughput --env ID --profile [--baseline]   (the hot path, cProfile)
 
 For each env, measured in one run side by side:
   (a) env steps/s, physics steps/s and real-time factor with random actions;
@@ -192,6 +193,32 @@ def markdown_table(records: list[dict], before: list[dict] | None = None) -> str
     return "\n".join(lines)
 
 
+def profile(env_id: str, steps: int, baseline: bool, top: int = 25) -> None:
+    """Print the functions that cost most time per env step (cProfile, by own time) in the
+    random-action loop, or with the first baseline in the loop."""
+    import cProfile
+    import pstats
+
+    env = gym.make(env_id)
+    env.reset(seed=0)
+    env.action_space.seed(0)
+    if baseline:
+        act = _BaselineAct(env, contactgym.list_baselines(env_id)[0])
+        act.reset()
+    else:
+        actions = [env.action_space.sample() for _ in range(256)]
+        counter = iter(range(10**12))
+
+        def act(obs):
+            return actions[next(counter) % 256]
+
+    prof = cProfile.Profile()
+    prof.runcall(_run, env, steps, act)
+    env.close()
+    print(f"{env_id}: {steps} env steps, {'baseline' if baseline else 'random'} actions")
+    pstats.Stats(prof).sort_stats("tottime").print_stats(top)
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--env", nargs="+", default=None)
@@ -200,7 +227,13 @@ def main(argv=None) -> int:
     p.add_argument("--no-vector", action="store_true", help="skip the AsyncVectorEnv check")
     p.add_argument("--markdown", metavar="FILE", help="print the table of a JSON file and exit")
     p.add_argument("--before", metavar="FILE", help="with --markdown: earlier records to compare")
+    p.add_argument("--profile", action="store_true", help="profile the step loop of --env")
+    p.add_argument("--baseline", action="store_true", help="with --profile: the baseline's loop")
     args = p.parse_args(argv)
+    if args.profile:
+        for env_id in args.env or contactgym.env_ids():
+            profile(env_id, args.steps, args.baseline)
+        return 0
     if args.markdown:
         with open(args.markdown) as f:
             records = json.load(f)
