@@ -14,6 +14,7 @@ Parametrisations J_phi_x^T = W_x^T(x) theta_S (thesis 3.14):
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -122,7 +123,7 @@ class Circle:
 
     def project(self, x):
         d = np.asarray(x, float)[:2] - self.center
-        return self.center + self.radius * d / np.linalg.norm(d)
+        return self.center + self.radius * d / math.sqrt(d @ d)  # = np.linalg.norm(d)
 
 
 @dataclass(frozen=True)
@@ -167,7 +168,7 @@ class Sphere:
 
     def project(self, x):
         d = np.asarray(x, float)[:3] - self.center
-        return self.center + self.radius * d / np.linalg.norm(d)
+        return self.center + self.radius * d / math.sqrt(d @ d)  # = np.linalg.norm(d)
 
 
 def surface_from_dict(d: dict):

@@ -11,6 +11,8 @@ def quintic(t, t0: float = 0.0, tf: float = 1.0):
     T = tf - t0
     if T <= 0:
         raise ValueError("quintic needs tf > t0")
+    if isinstance(t, (float, int)):  # scalar time: plain floats, the same values
+        return quintic_scalar(t - t0, T)
     u = np.clip((t - t0) / T, 0.0, 1.0)
     s = u**3 * (10 - 15 * u + 6 * u**2)
     ds = 30 * u**2 * (1 - u) ** 2 / T
