@@ -100,10 +100,15 @@ class Robot:
 
     def inverse_dynamics(self, q, dq, ddq) -> np.ndarray:
         """PyBullet's inverse dynamics plus the URDF joint damping D dq, which it omits."""
-        tau = self.client.calculateInverseDynamics(
-            self.body, [float(v) for v in q], [float(v) for v in dq], [float(v) for v in ddq]
+        dq = np.asarray(dq, float)
+        tau = pybullet.calculateInverseDynamics(
+            self.body,
+            np.asarray(q, float).tolist(),
+            dq.tolist(),
+            np.asarray(ddq, float).tolist(),
+            physicsClientId=self.cid,
         )
-        return np.array(tau) + self.damping * np.asarray(dq, float)
+        return np.array(tau) + self.damping * dq
 
     def gravity(self, q) -> np.ndarray:
         return self.inverse_dynamics(q, np.zeros(self.n), np.zeros(self.n))

@@ -31,9 +31,6 @@ class ContactReading:
         return self.n_points > 0 and self.normal_force > 0.0
 
 
-_NO_CONTACT = (np.zeros(3), 0.0, np.zeros(3), np.zeros(3), 0, 0.0)
-
-
 class ContactSensor:
     """Sum over ``getContactPoints(robot link, body)`` of normal and friction forces.
 
@@ -54,13 +51,17 @@ class ContactSensor:
     def read(self) -> ContactReading:
         points = pybullet.getContactPoints(**self._query)
         if not points:
-            return ContactReading(
-                *(np.copy(v) if isinstance(v, np.ndarray) else v for v in _NO_CONTACT)
-            )
+            return ContactReading(np.zeros(3), 0.0, np.zeros(3), np.zeros(3), 0, 0.0)
         if len(points) == 1:  # the usual case (a ball tip): plain floats, no accumulation
             c = points[0]
             fn, n, f1, d1, f2, d2 = c[9], c[7], c[10], c[11], c[12], c[13]
-            force = np.array([fn * n[i] + f1 * d1[i] + f2 * d2[i] for i in range(3)])
+            force = np.array(
+                (
+                    fn * n[0] + f1 * d1[0] + f2 * d2[0],
+                    fn * n[1] + f1 * d1[1] + f2 * d2[1],
+                    fn * n[2] + f1 * d1[2] + f2 * d2[2],
+                )
+            )
             return ContactReading(
                 force, max(fn, 0.0), np.array(n), np.array(c[6]), 1, max(0.0, -c[8])
             )
