@@ -8,7 +8,11 @@ For each env, measured in one run side by side:
   (a) env steps/s, physics steps/s and real-time factor with random actions;
   (b) the same with the env's first analytic baseline in the loop;
   (c) raw stepping of the same scene with the same settings: ``stepSimulation`` plus the same
-      torque command (the World's pre-step callbacks), nothing else;
+      torque command, nothing else. The torques every robot sent before every physics step in
+      (a) and in (b) are recorded in an untimed pass and replayed from the same reset states
+      with plain ``setJointMotorControlArray`` + ``stepSimulation`` calls, so the raw stepping
+      goes through the same contacts as the env did (a pressed contact costs more than free
+      flight); each ratio divides by the raw time of its own run;
 the overhead ratios (env wall time per physics step) / (raw wall time per physics step),
 AsyncVectorEnv with 2 workers vs 1, env creation time (make + first reset) and resident memory
 per env (the env module's one-time import is timed apart, ``import_s``). Timings depend on the
@@ -28,8 +32,10 @@ from importlib import import_module
 
 import gymnasium as gym
 import numpy as np
+import pybullet
 
 import contactgym
+from contactgym.sim import Robot
 
 #: issue 8's targets: overhead ratio with random actions, with the baseline, creation time (s)
 TARGETS = {"overhead_ratio_random": 2.0, "overhead_ratio_baseline": 3.0, "make_s": 0.5}
@@ -62,11 +68,70 @@ def _run(env, steps: int, act) -> float:
     return total
 
 
-def _raw(env, physics_steps: int) -> float:
-    world = env.unwrapped.world
-    t0 = time.perf_counter()
-    world.step(physics_steps)
-    return time.perf_counter() - t0
+def _record(env, steps: int, act) -> list:
+    """The untimed recording pass of :func:`_run` (same resets, same actions): per episode, per
+    physics step, the (body, joint ids, torques) every robot sent to PyBullet."""
+    episodes = []
+
+    def instrument():
+        world = env.unwrapped.world
+        sends = []  # (body, joints, torques) in the order the robots sent them
+        robots = 0
+        wrapped = []
+        for fn in world._pre_step:  # the World's pre-step callbacks (benchmark-only access)
+            robot = getattr(fn, "__self__", None)
+            if isinstance(robot, Robot) and fn.__func__ is Robot._send_torques:
+                robots += 1
+
+                def send(robot=robot, fn=fn):
+                    sends.append((robot.body, robot.joint_ids, robot._torque))
+                    fn()
+
+                wrapped.append(send)
+            else:
+                wrapped.append(fn)
+        world._pre_step[:] = wrapped
+        episodes.append((sends, robots))
+
+    obs, _ = env.reset(seed=0)
+    instrument()
+    done = 0
+    while done < steps:
+        obs, _, term, trunc, _ = env.step(act(obs))
+        done += 1
+        if term or trunc:
+            obs, _ = env.reset()
+            instrument()
+            if hasattr(act, "reset"):
+                act.reset()
+    # group the sends of one physics step together
+    return [
+        [tuple(sends[i : i + robots]) for i in range(0, len(sends), robots)]
+        for sends, robots in episodes
+    ]
+
+
+def _raw(env, episodes: list) -> float:
+    """Wall seconds of raw PyBullet stepping that replays ``episodes`` (from :func:`_record`)
+    from the same reset states: per physics step, each robot's torque command and
+    ``stepSimulation``, nothing else. Resets are not timed."""
+    total = 0.0
+    for k, physics_steps in enumerate(episodes):
+        if k == 0:
+            env.reset(seed=0)
+        else:
+            env.reset()
+        cid = env.unwrapped.world.cid
+        torque_mode = pybullet.TORQUE_CONTROL
+        t0 = time.perf_counter()
+        for sends in physics_steps:
+            for body, joints, torques in sends:
+                pybullet.setJointMotorControlArray(
+                    body, joints, torque_mode, forces=torques, physicsClientId=cid
+                )
+            pybullet.stepSimulation(physicsClientId=cid)
+        total += time.perf_counter() - t0
+    return total
 
 
 class _BaselineAct:
@@ -114,15 +179,24 @@ def measure(env_id: str, steps: int, vector: bool = True) -> dict:
     env.action_space.seed(0)
     # random actions drawn in advance: Box.sample costs more than a physics step
     actions = [env.action_space.sample() for _ in range(256)]
-    counter = iter(range(10**12))
-    random_wall = _run(env, steps, lambda obs: actions[next(counter) % 256])
+
+    def random_act():
+        counter = iter(range(10**12))
+        return lambda obs: actions[next(counter) % 256]
+
+    random_wall = _run(env, steps, random_act())
+    recorded = _record(env, steps, random_act())
+    if sum(map(len, recorded)) != steps * spc:  # every physics step sent its robots' torques
+        raise RuntimeError(f"{env_id}: recorded {sum(map(len, recorded))} physics steps")
+    raw_random = _raw(env, recorded)
     baselines = contactgym.list_baselines(env_id)
     base_act = _BaselineAct(env, baselines[0])
     env.reset(seed=0)
     base_act.reset()
     baseline_wall = _run(env, steps, base_act)
     env.reset(seed=0)
-    raw_wall = _raw(env, steps * spc)
+    base_act.reset()
+    raw_baseline = _raw(env, _record(env, steps, base_act))
     env.close()
 
     rss0 = _rss_mb()
@@ -145,9 +219,10 @@ def measure(env_id: str, steps: int, vector: bool = True) -> dict:
         "realtime_factor": sim_time / random_wall,
         "baseline_env_steps_per_s": steps / baseline_wall,
         "baseline_realtime_factor": sim_time / baseline_wall,
-        "raw_physics_steps_per_s": physics / raw_wall,
-        "overhead_ratio_random": (random_wall / physics) / (raw_wall / physics),
-        "overhead_ratio_baseline": (baseline_wall / physics) / (raw_wall / physics),
+        "raw_physics_steps_per_s": physics / raw_random,
+        "raw_baseline_physics_steps_per_s": physics / raw_baseline,
+        "overhead_ratio_random": random_wall / raw_random,
+        "overhead_ratio_baseline": baseline_wall / raw_baseline,
         "make_s": make_s,
         "import_s": import_s,
         "rss_mb": rss_mb,
