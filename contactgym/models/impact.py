@@ -23,7 +23,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg import expm
 
 from .. import metrics
 
@@ -83,6 +82,8 @@ class LinearImpactPlant:
         key = (contact, h)
         E = self._cache.get(key)
         if E is None:
+            from scipy.linalg import expm  # imported on first use: it costs ~0.4 s of env creation
+
             E = tuple(float(v) for v in expm(self._augmented(contact) * h)[:2].ravel())
             if len(self._cache) < 64:
                 self._cache[key] = E
