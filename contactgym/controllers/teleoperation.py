@@ -19,13 +19,160 @@ minus sign); the env's agent action is the operator's *applied* torque, -tau_h.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
-from ..models.projections import rank1_projections
-from ..models.trajectories import quintic, sine_force
+from ..models.arms import AnthropomorphicModel
+from ..models.trajectories import quintic_scalar
 from .base import Policy, torque_to_action
 from .free_motion import FreeMotionLaw
 from .local_surface import LocalSurfaceEstimator
+
+# ------------------------------------------------------------------------ hot-path math
+
+
+def _cramer3(A9, b3):
+    """A^-1 b by Cramer's rule, A as 9 floats row by row, b as 3 floats; a tuple of 3 floats."""
+    a, b_, c, d, e, f, g, h, i = A9
+    u, v, w = b3
+    m1, m2, m3 = e * i - f * h, f * g - d * i, d * h - e * g  # cofactors of row 0
+    det = a * m1 + b_ * m2 + c * m3
+    if det == 0.0:
+        raise np.linalg.LinAlgError("Singular matrix")
+    r = 1.0 / det
+    return (
+        (u * m1 + v * (c * h - b_ * i) + w * (b_ * f - c * e)) * r,
+        (u * m2 + v * (a * i - c * g) + w * (c * d - a * f)) * r,
+        (u * m3 + v * (b_ * g - a * h) + w * (a * e - b_ * d)) * r,
+    )
+
+
+def solve3(A, b) -> np.ndarray:
+    """x = A^-1 b for a 3x3 A by Cramer's rule in plain floats (~2 us; np.linalg.solve costs
+    ~20 us on a 3x3). Raises LinAlgError where A is exactly singular, as np.linalg.solve does;
+    the values agree with it to rounding (a few ulp on the well-conditioned Jacobians here)."""
+    return np.array(_cramer3(A.ravel().tolist(), b.tolist()))
+
+
+def ik_velocity(kin, x, dx):
+    """(q, dq) = (IK(x), J(q)^-1 dx): the model's fused :meth:`ScalarRRRModel.ik_velocity` where
+    it has one, else ``kin.ik`` and :func:`solve3`."""
+    fused = getattr(kin, "ik_velocity", None)
+    if fused is not None:
+        return fused(x, dx)
+    q = kin.ik(x)
+    return q, solve3(kin.jacobian(q), dx)
+
+
+def norm3(v) -> float:
+    """||v|| of a 3-vector, the same value as np.linalg.norm (sqrt of the dot) at ~1/5 the cost."""
+    return math.sqrt(v.dot(v))
+
+
+def tangent_part(j, w) -> np.ndarray:
+    """Q w with Q = I - J_phi^+ J_phi of one constraint row j (2.19-2.21): w - j (j.w)/(j.j),
+    without forming Q."""
+    return w - j * (j.dot(w) / j.dot(j))
+
+
+class ScalarRRRModel(AnthropomorphicModel):
+    """:class:`AnthropomorphicModel` with fk, jacobian and ik in scalar ``math``: the same formulas
+    (results equal to the last ulp or two: libm's atan2/hypot against numpy's), ~2 us a call
+    instead of 9-15 us. Complex input (``jacobian_dot``'s complex step) goes to the parent."""
+
+    def __init__(self, spec, base_xyz=(0, 0, 0), base_yaw=0.0):
+        super().__init__(spec, base_xyz=base_xyz, base_yaw=base_yaw)
+        self._base = tuple(float(v) for v in self.base_xyz)
+        self._cs = (math.cos(self.base_yaw), math.sin(self.base_yaw))
+
+    def fk(self, q):
+        """Tip position in the world (see :meth:`AnthropomorphicModel.fk`)."""
+        try:
+            return self._fk_jacobian(q, False)
+        except (AttributeError, TypeError):  # not a real ndarray (a list, complex values)
+            return super().fk(q)
+
+    tip_position = fk
+
+    def jacobian(self, q):
+        """d fk / dq in the world frame, (3, 3) (see :meth:`AnthropomorphicModel.jacobian`)."""
+        try:
+            return self._fk_jacobian(q, True)[1]
+        except (AttributeError, TypeError):
+            return super().jacobian(q)
+
+    def fk_jacobian(self, q):
+        """(fk(q), jacobian(q)) from one set of sines and cosines."""
+        try:
+            return self._fk_jacobian(q, True)
+        except (AttributeError, TypeError):
+            return super().fk(q), super().jacobian(q)
+
+    def _fk_jacobian(self, q, with_jacobian):
+        f = self._fk_jacobian_floats(*q.tolist())
+        x = np.array(f[:3])
+        if not with_jacobian:
+            return x
+        return x, np.array(f[3:]).reshape(3, 3)
+
+    def _fk_jacobian_floats(self, q1, q2, q3):
+        """fk (3 floats) and the Jacobian's rows (9 floats), one tuple of 12."""
+        c1, s1 = math.cos(q1), math.sin(q1)
+        c2, s2 = math.cos(q2), math.sin(q2)
+        c23, s23 = math.cos(q2 + q3), math.sin(q2 + q3)
+        a2, a3 = self.a2, self.a3
+        r = a2 * c2 + a3 * c23
+        px, py = r * c1, r * s1
+        (bx, by, bz), (c, s) = self._base, self._cs
+        dr2, dr3 = -a2 * s2 - a3 * s23, -a3 * s23
+        # rows (x, y) of the arm-frame Jacobian, rotated by the base yaw; row z is unrotated
+        x0, x1, x2 = -r * s1, dr2 * c1, dr3 * c1
+        y0, y1, y2 = r * c1, dr2 * s1, dr3 * s1
+        return (
+            bx + (c * px - s * py),
+            by + (s * px + c * py),
+            bz + (self.d1 + a2 * s2 + a3 * s23),
+            c * x0 - s * y0,
+            c * x1 - s * y1,
+            c * x2 - s * y2,
+            s * x0 + c * y0,
+            s * x1 + c * y1,
+            s * x2 + c * y2,
+            0.0,
+            r,
+            a3 * c23,
+        )
+
+    def ik(self, x, elbow_up: bool = True):
+        """Tip position (world) -> q, elbow up (see :meth:`AnthropomorphicModel.ik`)."""
+        return np.array(self._ik(x, elbow_up))
+
+    def ik_velocity(self, x, dx):
+        """(q, dq) = (ik(x), jacobian(q)^-1 dx) in one pass of floats (elbow up); ValueError out of
+        reach, LinAlgError where the Jacobian is exactly singular (as :func:`solve3`)."""
+        q1, q2, q3 = self._ik(x, True)
+        J = self._fk_jacobian_floats(q1, q2, q3)[3:]
+        return np.array([q1, q2, q3]), np.array(_cramer3(J, np.asarray(dx, float).tolist()))
+
+    def _ik(self, x, elbow_up):
+        (bx, by, bz), (c, s) = self._base, self._cs
+        x0, x1, x2 = np.asarray(x, float).tolist()
+        dx, dy = x0 - bx, x1 - by
+        px, py, pz = c * dx + s * dy, c * dy - s * dx, x2 - bz
+        a2, a3 = self.a2, self.a3
+        q1 = math.atan2(py, px)
+        r = math.hypot(px, py)
+        z = pz - self.d1
+        c3 = (r * r + z * z - a2 * a2 - a3 * a3) / (2 * a2 * a3)
+        if abs(c3) > 1.0:
+            raise ValueError(f"point {tuple(np.round(x, 4))} is out of reach of {self.spec.name}")
+        s3 = math.sqrt(1.0 - c3 * c3)
+        if elbow_up:
+            s3 = -s3
+        q2 = math.atan2(z, r) - math.atan2(a3 * s3, a2 + a3 * c3)
+        return q1, q2, math.atan2(s3, c3)
+
 
 # ----------------------------------------------------------------------------- slave
 
@@ -81,17 +228,17 @@ class SlaveLaw:
         self.missed = 0
         self.had_contact = False
 
-    def _preload(self, q, J_phi) -> None:
-        # only the normal part: k_Fs dF_s = (J_phi J_phi^T)^-1 J_phi g(q0)
+    def _preload(self, q, j) -> None:
+        # only the normal part: k_Fs dF_s = (J_phi J_phi^T)^-1 J_phi g(q0), J_phi = j (one row)
         grav = self.model.gravity(q)
-        self.dF = float(J_phi[0] @ grav) / float(J_phi[0] @ J_phi[0]) / self.g["k_Fs"]
+        self.dF = float(j @ grav) / float(j @ j) / self.g["k_Fs"]
         self.loaded = True
 
     def torque(self, q, dq, force, x_ref, dx_ref, lam_ref) -> np.ndarray:
         """One sample of (4.11); all inputs are what the slave observes. Returns tau_s (3,)."""
         g, T = self.g, self.dt
-        x = self.kin.fk(q)
-        J = self.kin.jacobian(q)
+        kin = self.kin
+        x, J = kin.fk_jacobian(q) if hasattr(kin, "fk_jacobian") else (kin.fk(q), kin.jacobian(q))
         n, in_contact = self.estimator.update(x, force)  # (3.5)
         self.missed = 0 if in_contact else self.missed + 1
         self.had_contact = self.had_contact or in_contact
@@ -104,29 +251,47 @@ class SlaveLaw:
         self.mode = "contact"
         if in_contact:
             self.last_contact_point = x.copy()
-        lam = float(np.linalg.norm(force))
-        J_phi = self.estimator.joint_gradient(J)  # (4.14) J_phis = n^T J_s
+        lam = norm3(force)
+        j = n.dot(J)  # (4.14) J_phis = n^T J_s, one row
         if not self.loaded:
-            self._preload(q, J_phi)
-        # desired point on the local tangent plane through x(t - tau) (5.1)
-        x_p = self.estimator.delayed_point
-        x_d = x_ref - n * float(n @ (x_ref - x_p))
-        dx_d = dx_ref - n * float(n @ dx_ref)
+            self._preload(q, j)
+        # desired point on the local tangent plane through x(t - tau) (5.1); plain floats
+        # component by component from here on (some thirty 3-vector operations per sample)
+        n1, n2, n3 = n.tolist()
+        r1, r2, r3 = x_ref.tolist()
+        p1, p2, p3 = self.estimator.delayed_point.tolist()
+        v1, v2, v3 = dx_ref.tolist()
+        h = n1 * (r1 - p1) + n2 * (r2 - p2) + n3 * (r3 - p3)
+        dh = n1 * v1 + n2 * v2 + n3 * v3
+        x_d = (r1 - n1 * h, r2 - n2 * h, r3 - n3 * h)
+        dx_d = np.array([v1 - n1 * dh, v2 - n2 * dh, v3 - n3 * dh])
         try:
-            q_d = self.kin.ik(x_d)
-            dq_d = np.linalg.solve(self.kin.jacobian(q_d), dx_d)
+            q_d, dq_d = ik_velocity(self.kin, x_d, dx_d)
         except (ValueError, np.linalg.LinAlgError):
             # reference out of the slave's reach: hold the last reachable one
             q_d = q.copy() if self.q_d is None else self.q_d
             dq_d = np.zeros(3)
         self.q_d = q_d
-        _, Q = rank1_projections(J_phi[0])
-        e, de = q - q_d, dq - dq_d  # (4.12)
-        self.int_q = self.int_q + T * e
+        a1, a2, a3 = q.tolist()
+        b1, b2, b3 = q_d.tolist()
+        c1, c2, c3 = dq.tolist()
+        d1, d2, d3 = dq_d.tolist()
+        e1, e2, e3 = a1 - b1, a2 - b2, a3 - b3  # (4.12)
+        de1, de2, de3 = c1 - d1, c2 - d2, c3 - d3
+        i1, i2, i3 = self.int_q.tolist()
+        i1, i2, i3 = i1 + T * e1, i2 + T * e2, i3 + T * e3
+        self.int_q = np.array([i1, i2, i3])
         self.dF = self.dF + T * (lam - lam_ref)  # (4.13)
-        tau = -Q @ (g["k_vs"] * de + g["k_ps"] * e + g["k_is"] * self.int_q)  # (4.11)
-        tau = tau - J_phi[0] * (lam_ref - g["k_Fs"] * self.dF)
-        return tau
+        kv, kp, ki = g["k_vs"], g["k_ps"], g["k_is"]
+        w1 = kv * de1 + kp * e1 + ki * i1
+        w2 = kv * de2 + kp * e2 + ki * i2
+        w3 = kv * de3 + kp * e3 + ki * i3
+        # (4.11): -Q_s w - J_phis^T (lambda_ref - k_Fs dF_s), Q_s w = w - j (j.w)/(j.j) (2.21)
+        j1, j2, j3 = j.tolist()
+        c = (j1 * w1 + j2 * w2 + j3 * w3) / (j1 * j1 + j2 * j2 + j3 * j3) - (
+            lam_ref - g["k_Fs"] * self.dF
+        )
+        return np.array([j1 * c - w1, j2 * c - w2, j3 * c - w3])
 
 
 #: Published slave gains (the thesis gives none, spec 7.15), chosen for the spatial A465 table with
@@ -230,6 +395,7 @@ class HumanIntent:
 
     def __init__(self, start, dx=0.07, dy=0.07, times=(0.0, 5.0, 10.0)):
         self.start = np.asarray(start, float)
+        self._start_xy = tuple(self.start.tolist())
         self.dx, self.dy = float(dx), float(dy)
         self.times = tuple(float(t) for t in times)
 
@@ -240,32 +406,32 @@ class HumanIntent:
             return 0.0, 0.0
         if t >= t1:
             return 1.0, 0.0
-        s, ds, _ = quintic(t, t0, t1)
+        s, ds, _ = quintic_scalar(t - t0, t1 - t0)
         return s, ds
 
     def planar(self, t):
-        """(x, y) and their rates of the intended path."""
+        """(x, y) and their rates of the intended path, plain floats (x, y, dx, dy)."""
         t0, t1, t2 = self.times
         sx, dsx = self._scaling(t, t0, t1)
         sy, dsy = self._scaling(t, t1, t2)
-        xy = self.start[:2] + np.array([self.dx * sx, self.dy * sy])
-        return xy, np.array([self.dx * dsx, self.dy * dsy])
+        x0, y0, _ = self._start_xy
+        return x0 + self.dx * sx, y0 + self.dy * sy, self.dx * dsx, self.dy * dsy
 
     def point(self, t, plane_point=None, normal=None):
         """Intended tip point and velocity (3,), z on the plane (point, normal) if given."""
-        xy, dxy = self.planar(t)
+        x, y, dx, dy = self.planar(t)
         if normal is None or abs(normal[2]) < 1e-6:
-            return np.array([xy[0], xy[1], self.start[2]]), np.array([dxy[0], dxy[1], 0.0])
-        n = normal
-        dxp, dyp = xy[0] - plane_point[0], xy[1] - plane_point[1]
-        z = plane_point[2] - (n[0] * dxp + n[1] * dyp) / n[2]
-        dz = -(n[0] * dxy[0] + n[1] * dxy[1]) / n[2]
-        return np.array([xy[0], xy[1], z]), np.array([dxy[0], dxy[1], dz])
+            return np.array([x, y, self._start_xy[2]]), np.array([dx, dy, 0.0])
+        n0, n1, n2 = normal.tolist()
+        p0, p1, p2 = plane_point.tolist()
+        z = p2 - (n0 * (x - p0) + n1 * (y - p1)) / n2
+        dz = -(n0 * dx + n1 * dy) / n2
+        return np.array([x, y, z]), np.array([dx, dy, dz])
 
     @staticmethod
     def force(t):
-        """lambda_ds = 2 + sin t (5.19), before the force scale k."""
-        return sine_force(t, 2.0, 1.0, 1.0)[0]
+        """lambda_ds = 2 + sin t (5.19), before the force scale k (:func:`sine_force`'s value)."""
+        return 2.0 + 1.0 * math.sin(1.0 * t)
 
 
 #: Master-side gains: human model (4.8), master law (4.15), virtual force (4.7); none is in the
@@ -341,21 +507,21 @@ class MasterSide:
         self.was_contact = False
         self.lam_v = 0.0
         self.phi_v = 0.0
-        self.J_phi = None
+        self.j = None  # J_phiv (4.5), one row
 
     def sense(self, q, dq, force) -> float:
         """Update the virtual surface and force from the master state and received f_e.
 
         Returns lambda_v (4.7)."""
         T, zeta, wn = self.dt, self.g["zeta"], self.g["omega_n"]
-        x = self.kin.fk(q)
-        J = self.kin.jacobian(q)
+        kin = self.kin
+        x, J = kin.fk_jacobian(q) if hasattr(kin, "fk_jacobian") else (kin.fk(q), kin.jacobian(q))
         self.x, self.J = x, J  # the master's tip and Jacobian this sample (reused by the env)
         n, contact = self.estimator.update(x, force)  # (4.5) normal from the slave's force
         self.contact = contact
-        self.lam_s = float(np.linalg.norm(force))
-        self.J_phi = self.estimator.joint_gradient(J)  # (4.5)
-        self.phi_v = self.estimator.phi(x)  # (4.4)
+        self.lam_s = norm3(force)
+        self.j = n.dot(J)  # (4.5) J_phiv = n^T J_m, one row
+        self.phi_v = float(n.dot(x - self.estimator.delayed_point))  # (4.4)
         if not contact:
             # no force, no virtual force; the virtual-surface state is held for re-contact
             self.lam_v = 0.0
@@ -365,7 +531,7 @@ class MasterSide:
             self.was_contact = True
         else:
             self.int_phi += T * self.phi_v
-        self.lam_v = float(self.J_phi[0] @ dq) + 2 * zeta * wn * self.phi_v + wn**2 * self.int_phi
+        self.lam_v = float(self.j.dot(dq)) + 2 * zeta * wn * self.phi_v + wn**2 * self.int_phi
         return self.lam_v
 
     def update_force_integrals(self, lam_cmd) -> None:
@@ -379,17 +545,15 @@ class MasterSide:
         if not self.contact:
             return np.zeros(3)
         g = self.g
-        return -self.J_phi[0] * (g["k_pv"] * (self.lam_v - self.lam_s) + g["k_Fiv"] * self.dF_vs)
+        return -self.j * (g["k_pv"] * (self.lam_v - self.lam_s) + g["k_Fiv"] * self.dF_vs)
 
     def human_torque(self, q, dq, q_d, dq_d, lam_cmd) -> np.ndarray:
         """tau_h of the human model (4.8) with the [CORR] transpose (spec 7.17)."""
         g = self.g
-        _, Q = rank1_projections(self.J_phi[0])
-        tau = Q @ (g["k_vh"] * (dq - dq_d) + g["k_ph"] * (q - q_d) + g["k_ih"] * self.int_q)
+        w = g["k_vh"] * (dq - dq_d) + g["k_ph"] * (q - q_d) + g["k_ih"] * self.int_q
+        tau = tangent_part(self.j, w)
         if self.contact:
-            tau = tau + self.J_phi[0] * (
-                g["k_fh"] * (self.lam_v - lam_cmd) + g["k_Fih"] * self.dF_vd
-            )
+            tau = tau + self.j * (g["k_fh"] * (self.lam_v - lam_cmd) + g["k_Fih"] * self.dF_vd)
         return tau
 
     def lambda_star(self, lam_cmd) -> float:
@@ -405,17 +569,28 @@ class MasterSide:
     def human_velocity(self, q, q_d, dq_d, lam_cmd) -> np.ndarray:
         """Master joint velocity of the reduced closed loop (spec section 4 [REC])."""
         g, T, zeta, wn = self.g, self.dt, self.g["zeta"], self.g["omega_n"]
-        e = q - q_d
-        self.int_q = self.int_q + T * e
-        Jp, Q = rank1_projections(self.J_phi[0])
-        dq = Q @ (dq_d - (g["k_ph"] * e + g["k_ih"] * self.int_q) / g["k_vh"])
+        k_ph, k_ih, k_vh = g["k_ph"], g["k_ih"], g["k_vh"]
+        # in plain floats, component by component (a dozen 3-vector operations per sample)
+        q1, q2, q3 = q.tolist()
+        d1, d2, d3 = q_d.tolist()
+        e1, e2, e3 = q1 - d1, q2 - d2, q3 - d3
+        i1, i2, i3 = self.int_q.tolist()
+        i1, i2, i3 = i1 + T * e1, i2 + T * e2, i3 + T * e3
+        self.int_q = np.array([i1, i2, i3])
+        v1, v2, v3 = dq_d.tolist()
+        w1 = v1 - (k_ph * e1 + k_ih * i1) / k_vh
+        w2 = v2 - (k_ph * e2 + k_ih * i2) / k_vh
+        w3 = v3 - (k_ph * e3 + k_ih * i3) / k_vh
+        v_n = 0.0
         if self.contact:
             # lambda_v(t + T) = v_n (1 + 2 zeta w_n T + w_n^2 T^2) + w_n^2 int phi_v(t) = lambda*
             v_n = (self.lambda_star(lam_cmd) - wn**2 * self.int_phi) / (
                 1.0 + 2 * zeta * wn * T + (wn * T) ** 2
             )
-            dq = dq + Jp * v_n
-        return dq
+        # Q_v w + J_phiv^+ v_n = w + J_phiv^+ (v_n - J_phiv w) (2.19-2.21), one row J_phiv = j
+        j1, j2, j3 = self.j.tolist()
+        c = (v_n - (j1 * w1 + j2 * w2 + j3 * w3)) / (j1 * j1 + j2 * j2 + j3 * j3)
+        return np.array([w1 + j1 * c, w2 + j2 * c, w3 + j3 * c])
 
 
 # ------------------------------------------------------------------ operator baseline
@@ -455,24 +630,22 @@ class HumanOperator(Policy):
     def act(self, obs):
         g, T = self.gains, self.dt
         f = obs["force_feedback"]
-        mag = float(np.linalg.norm(f))
+        mag = norm3(f)
         if mag > 0.05:
             self.normal = f / mag  # (4.5)
         q, dq = obs["q_m"], obs["dq_m"]
-        J_phi = (self.normal @ self.kin.jacobian(q))[None, :]
-        _, Q = rank1_projections(J_phi[0])
+        j = self.normal.dot(self.kin.jacobian(q))  # J_phiv (4.5), one row
         try:
-            q_d = self.kin.ik(obs["x_goal"])
-            dq_d = np.linalg.solve(self.kin.jacobian(q_d), obs["dx_goal"])
+            q_d, dq_d = ik_velocity(self.kin, obs["x_goal"], obs["dx_goal"])
         except (ValueError, np.linalg.LinAlgError):
             q_d, dq_d = q, np.zeros(3)
         e = q - q_d
         self.int_q = self.int_q + T * e
-        tau_h = Q @ (g["k_vh"] * (dq - dq_d) + g["k_ph"] * e + g["k_ih"] * self.int_q)
+        tau_h = tangent_part(j, g["k_vh"] * (dq - dq_d) + g["k_ph"] * e + g["k_ih"] * self.int_q)
         if mag > 0.05:
             dl = obs["lambda_v"][0] - obs["force_cmd"][0]  # (4.10)
             self.dF += T * dl
-            tau_h = tau_h + J_phi[0] * (g["k_fh"] * dl + g["k_Fih"] * self.dF)  # (4.8) [CORR]
+            tau_h = tau_h + j * (g["k_fh"] * dl + g["k_Fih"] * self.dF)  # (4.8) [CORR]
         return torque_to_action(-tau_h, self.limit)
 
 

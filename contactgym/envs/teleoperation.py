@@ -118,6 +118,7 @@ plus (4.15) with the non-causal inertia term dropped (spec 7.19): C_m dq + D_m d
 
 from __future__ import annotations
 
+import math
 from collections import deque
 
 import numpy as np
@@ -129,10 +130,13 @@ from ..controllers.teleoperation import (
     SLAVE_GAINS,
     HumanIntent,
     MasterSide,
+    ScalarRRRModel,
     SlaveLaw,
+    ik_velocity,
+    norm3,
 )
 from ..metrics import contact_losses, tail
-from ..models.arms import AnthropomorphicModel, haptic_master_spec, spatial_a465_spec
+from ..models.arms import haptic_master_spec, spatial_a465_spec
 from ..models.constraints import Sphere, surface_from_dict
 from ..sim import ContactParameters, ContactSensor, PhysicsSettings, Robot, build_surface
 from .base import ContactEnv, torque_action_space, vector_box
@@ -164,10 +168,12 @@ class Channel:
         self.sent = self.dropped = 0
 
     def transmit(self, sample):
-        lost = self.loss > 0.0 and self.rng.random() < self.loss
         self.sent += 1
-        self.dropped += int(lost)
-        self.queue.append(None if lost else np.array(sample, float, copy=True))
+        if self.loss > 0.0 and self.rng.random() < self.loss:
+            self.dropped += 1
+            self.queue.append(None)
+        else:
+            self.queue.append(np.array(sample, float))  # a copy: the sender may reuse its array
         out = self.queue.popleft()
         if out is not None:
             self.held = out
@@ -268,8 +274,8 @@ class TeleoperationEnv(ContactEnv):
         self.master_gains = self._merge(master_defaults, master_gains, "master_gains")
         self.slave_gains = self._merge(SLAVE_GAINS, slave_gains, "slave_gains")
 
-        self.slave_model = AnthropomorphicModel(spatial_a465_spec(), base_xyz=SLAVE_BASE)
-        self.master_model = AnthropomorphicModel(haptic_master_spec(), base_xyz=MASTER_BASE)
+        self.slave_model = ScalarRRRModel(spatial_a465_spec(), base_xyz=SLAVE_BASE)
+        self.master_model = ScalarRRRModel(haptic_master_spec(), base_xyz=MASTER_BASE)
         self.kin_s = self.slave_model
         self.kin_m = self.master_model
         self.tip_radius = float(self.slave_model.spec.extra["tip_radius"])
@@ -345,11 +351,15 @@ class TeleoperationEnv(ContactEnv):
             )
         self._master_tau = np.zeros(3)
         self._zeros3 = np.zeros(3)
+        self._sphere = (surface.center, surface.radius)
+        self._sphere_c = tuple(surface.center.tolist())
+        self._human = self.operator == "human"
         rows = int(np.ceil(self.duration / T - 1e-9)) + 1
         self._log = EpisodeBuffer(self._log_fields, rows)
         self.episode_log = {}
 
-    #: per-sample log fields and shapes (q_target and x_m_mapped are derived at episode end)
+    #: per-sample log fields and shapes; x_m_mapped, x_goal_mapped, virtual_point, virtual_err
+    #: and q_target are derived from them at episode end
     _log_fields = {
         "t": (),
         "q_s": (3,),
@@ -357,13 +367,12 @@ class TeleoperationEnv(ContactEnv):
         "x_ref": (3,),
         "x_target": (3,),
         "x_m": (3,),
-        "x_goal_mapped": (3,),
+        "x_goal_m": (3,),
+        "virtual_point_m": (3,),
         "lambda_s": (),
         "force_ref": (),
         "force_cmd": (),
         "lambda_v": (),
-        "virtual_point": (3,),
-        "virtual_err": (),
         "in_contact": (),
         "master_contact": (),
     }
@@ -372,6 +381,7 @@ class TeleoperationEnv(ContactEnv):
     def _observe(self):
         """Read both robots, run the master side and the channel (once per sample)."""
         T, t = self.settings.control_dt, self.world.time
+        human = self._human
         q_s, dq_s = self.slave.state()
         reading = self.sensor.read()
         self._reading = reading
@@ -385,9 +395,8 @@ class TeleoperationEnv(ContactEnv):
         ms.update_force_integrals(lam_cmd)
         est = ms.estimator
         x_goal, dx_goal = self.intent.point(t, est.delayed_point, est.normal)
-        if self.operator == "human":
-            q_d = self.master_model.ik(x_goal)
-            dq_d = np.linalg.solve(self.kin_m.jacobian(q_d), dx_goal)
+        if human:
+            q_d, dq_d = ik_velocity(self.kin_m, x_goal, dx_goal)
             dq_cmd = ms.human_velocity(q_m, q_d, dq_d, lam_cmd)
             # Y_m theta_m with the acceleration that gives the reduced ODE's next velocity
             self._master_tau = self.master.inverse_dynamics(q_m, dq_m, (dq_cmd - dq_m) / T)
@@ -397,20 +406,20 @@ class TeleoperationEnv(ContactEnv):
 
         # master -> slave: the mapped position reference and k lambda_ds
         x_m = ms.x  # the master's FK and Jacobian at q_m, computed in sense()
-        x_ref = self.map.to_slave(x_m)
-        dx_ref = self.workspace_scale * (ms.J @ dq_m)
+        wmap = self.map
+        x_ref = wmap.c_s + wmap.scale * (x_m - wmap.c_m)  # WorkspaceMap.to_slave
+        dx_ref = wmap.scale * ms.J.dot(dq_m)
         try:
-            q_ref = self.slave_model.ik(x_ref)
-            dq_ref = np.linalg.solve(self.kin_s.jacobian(q_ref), dx_ref)
+            q_ref, dq_ref = ik_velocity(self.kin_s, x_ref, dx_ref)
         except (ValueError, np.linalg.LinAlgError):
-            q_ref, dq_ref = self.ch_ms.held[6:9], np.zeros(3)  # out of reach: hold
-        packet = self.ch_ms.transmit(np.concatenate([x_ref, dx_ref, q_ref, dq_ref, [lam_cmd]]))
+            q_ref, dq_ref = self.ch_ms.held[6:9], self._zeros3  # out of reach: hold
+        packet = self.ch_ms.transmit(np.concatenate((x_ref, dx_ref, q_ref, dq_ref, (lam_cmd,))))
         self._recv = packet
         self._sample = (t, q_s, x_m, x_goal, lam_cmd, ms.lam_v, est.delayed_point, ms.contact)
         slave_obs = {
             "q": q_s,
             "dq": dq_s,
-            "force": reading.force.copy(),
+            "force": reading.force,  # a fresh array each sample (the channel holds its own copy)
             "x_ref": packet[0:3],
             "dx_ref": packet[3:6],
             "q_ref": packet[6:9],
@@ -418,7 +427,7 @@ class TeleoperationEnv(ContactEnv):
             "force_ref": packet[12:13],
             "time": np.array([t]),
         }
-        if self.operator == "human":
+        if human:
             return slave_obs
         self._slave_obs = slave_obs
         return {
@@ -434,7 +443,7 @@ class TeleoperationEnv(ContactEnv):
         }
 
     def _apply_action(self, a):
-        if self.operator == "human":
+        if self._human:
             self.slave.set_torques(a * self.slave_model.torque_limit)
             self.master.set_torques(self._master_tau)
             return
@@ -449,14 +458,20 @@ class TeleoperationEnv(ContactEnv):
     # ------------------------------------------------------------------ task quantities
     def _after_step(self, obs):
         t, q_s, x_m, x_goal_m, lam_cmd, lam_v, delayed, master_contact = self._sample
-        r, surface = self._reading, self.surface
+        r = self._reading
+        center, radius = self._sphere
         x_s = self.kin_s.fk(q_s)
-        x_ref = self._recv[0:3]
-        force_ref = self._recv[12]
-        # the slave's reference projected on the true sphere, and the intended one
-        x_target = surface.project(x_ref)
-        x_goal = surface.project(self.map.to_slave(x_goal_m))
-        vp = self.map.to_slave(delayed)
+        recv = self._recv
+        x_ref = recv[0:3]
+        r1, r2, r3 = x_ref.tolist()
+        force_ref = float(recv[12])
+        # the slave's reference projected on the true sphere (Sphere.project in plain floats)
+        h1, h2, h3 = self._sphere_c
+        d1, d2, d3 = r1 - h1, r2 - h2, r3 - h3
+        k = radius / math.sqrt(d1 * d1 + d2 * d2 + d3 * d3)
+        t1, t2, t3 = h1 + k * d1, h2 + k * d2, h3 + k * d3
+        x_target = np.array([t1, t2, t3])
+        s1, s2, s3 = x_s.tolist()
         lam_s = r.normal_force
         log = self._log
         i = log.row()
@@ -467,20 +482,23 @@ class TeleoperationEnv(ContactEnv):
         d["x_ref"][i] = x_ref
         d["x_target"][i] = x_target
         d["x_m"][i] = x_m
-        d["x_goal_mapped"][i] = x_goal
+        d["x_goal_m"][i] = x_goal_m
+        d["virtual_point_m"][i] = delayed
         d["lambda_s"][i] = lam_s
         d["force_ref"][i] = force_ref
         d["force_cmd"][i] = lam_cmd
         d["lambda_v"][i] = lam_v
-        d["virtual_point"][i] = vp
-        d["virtual_err"][i] = abs(np.linalg.norm(vp - surface.center) - surface.radius)
         d["in_contact"][i] = r.in_contact
         d["master_contact"][i] = master_contact
-        self._last_errors = (np.linalg.norm(x_s - x_target), abs(lam_s - force_ref))
-        self._goal_error = (np.linalg.norm(x_s - x_goal), abs(lam_s - lam_cmd))
+        self._last_errors = (math.hypot(s1 - t1, s2 - t2, s3 - t3), abs(lam_s - force_ref))
+        if not self._human:
+            # the intended path, mapped and projected on the true sphere (the agent's reward)
+            d_goal = self.map.to_slave(x_goal_m) - center
+            x_goal = center + radius * d_goal / norm3(d_goal)
+            self._goal_error = (norm3(x_s - x_goal), abs(lam_s - lam_cmd))
 
     def _reward(self, obs):
-        ex, ef = self._last_errors if self.operator == "human" else self._goal_error
+        ex, ef = self._last_errors if self._human else self._goal_error
         return -ex / 0.005 - ef / 10.0
 
     def _task_done(self):
@@ -498,7 +516,14 @@ class TeleoperationEnv(ContactEnv):
 
     def _episode_log(self):
         log = self._log.arrays()
-        log["x_m_mapped"] = self.map.to_slave(log["x_m"])
+        to_slave = self.map.to_slave
+        center, radius = self._sphere
+        log["x_m_mapped"] = to_slave(log["x_m"])
+        d_goal = to_slave(log.pop("x_goal_m")) - center
+        log["x_goal_mapped"] = center + radius * d_goal / np.linalg.norm(d_goal, axis=1)[:, None]
+        vp = to_slave(log.pop("virtual_point_m"))
+        log["virtual_point"] = vp
+        log["virtual_err"] = np.abs(np.linalg.norm(vp - center, axis=1) - radius)
         q_target = np.full_like(log["x_target"], np.nan)
         ik = self.slave_model.ik
         for i, x in enumerate(log["x_target"]):
