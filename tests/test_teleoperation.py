@@ -335,6 +335,26 @@ def test_agent_mode_with_a_scripted_operator():
     env.close()
 
 
+def test_agent_mode_human_operator_keeps_lambda_v_on_lambda_s():
+    """The human-model operator policy on the master (4.8) with the master law (4.15): after the
+    first-contact transient lambda_v stays on lambda_s along the S3 path (with k_Fiv = 1 on the
+    0.1 ms plant grid the two force integrals beat, |lambda_v - lambda_s| up to 70 N at 2-5 s)."""
+    env = gym.make(ENV_ID, operator="agent", duration=4.0)
+    obs, _ = env.reset(seed=0)
+    policy = contactgym.make_baseline(env, "human_operator")
+    policy.reset(seed=0)
+    while True:
+        obs, _, term, trunc, info = env.step(policy(obs))
+        if term or trunc:
+            break
+    assert not info["episode_metrics"]["unstable"]
+    assert info["episode_metrics"]["contact_losses"] == 0
+    log = env.unwrapped.episode_log
+    after = log["t"] > 0.5
+    assert np.max(np.abs(log["lambda_v"] - log["lambda_s"])[after]) < 0.1
+    env.close()
+
+
 def test_gains_respect_theorem_4_1():
     g = SLAVE_GAINS
     for kvs in KVS_RUNS.values():

@@ -65,6 +65,11 @@ def ik_velocity(kin, x, dx):
     return q, solve3(kin.jacobian(q), dx)
 
 
+def floats3(v) -> tuple:
+    """A 3-vector (array, list or tuple) as a sequence of plain floats (a tuple stays as is)."""
+    return v if type(v) is tuple else np.asarray(v, float).tolist()
+
+
 def norm3(v) -> float:
     """||v|| of a 3-vector, the same value as np.linalg.norm (sqrt of the dot) at ~1/5 the cost."""
     return math.sqrt(v.dot(v))
@@ -110,14 +115,14 @@ class ScalarRRRModel(AnthropomorphicModel):
             return super().fk(q), super().jacobian(q)
 
     def _fk_jacobian(self, q, with_jacobian):
-        f = self._fk_jacobian_floats(*q.tolist())
+        f = self.fk_jacobian_floats(*q.tolist())
         x = np.array(f[:3])
         if not with_jacobian:
             return x
-        return x, np.array(f[3:]).reshape(3, 3)
+        return x, np.array((f[3:6], f[6:9], f[9:12]))
 
-    def _fk_jacobian_floats(self, q1, q2, q3):
-        """fk (3 floats) and the Jacobian's rows (9 floats), one tuple of 12."""
+    def fk_jacobian_floats(self, q1, q2, q3):
+        """fk (3 floats) and the Jacobian row by row (9 floats), one tuple of 12 plain floats."""
         c1, s1 = math.cos(q1), math.sin(q1)
         c2, s2 = math.cos(q2), math.sin(q2)
         c23, s23 = math.cos(q2 + q3), math.sin(q2 + q3)
@@ -146,18 +151,22 @@ class ScalarRRRModel(AnthropomorphicModel):
 
     def ik(self, x, elbow_up: bool = True):
         """Tip position (world) -> q, elbow up (see :meth:`AnthropomorphicModel.ik`)."""
-        return np.array(self._ik(x, elbow_up))
+        return np.array(self._ik(floats3(x), elbow_up))
 
     def ik_velocity(self, x, dx):
         """(q, dq) = (ik(x), jacobian(q)^-1 dx) in one pass of floats (elbow up); ValueError out of
         reach, LinAlgError where the Jacobian is exactly singular (as :func:`solve3`)."""
-        q1, q2, q3 = self._ik(x, True)
-        J = self._fk_jacobian_floats(q1, q2, q3)[3:]
-        return np.array([q1, q2, q3]), np.array(_cramer3(J, np.asarray(dx, float).tolist()))
+        f = self.ik_velocity_floats(floats3(x), floats3(dx))
+        return np.array(f[:3]), np.array(f[3:])
+
+    def ik_velocity_floats(self, x, dx):
+        """:meth:`ik_velocity` on 3-tuples of floats; returns (q1, q2, q3, dq1, dq2, dq3)."""
+        q = self._ik(x, True)
+        return q + _cramer3(self.fk_jacobian_floats(*q)[3:], dx)
 
     def _ik(self, x, elbow_up):
         (bx, by, bz), (c, s) = self._base, self._cs
-        x0, x1, x2 = np.asarray(x, float).tolist()
+        x0, x1, x2 = floats3(x)
         dx, dy = x0 - bx, x1 - by
         px, py, pz = c * dx + s * dy, c * dy - s * dx, x2 - bz
         a2, a3 = self.a2, self.a3
@@ -419,14 +428,19 @@ class HumanIntent:
 
     def point(self, t, plane_point=None, normal=None):
         """Intended tip point and velocity (3,), z on the plane (point, normal) if given."""
+        f = self.point_floats(t, plane_point, normal)
+        return np.array(f[:3]), np.array(f[3:])
+
+    def point_floats(self, t, plane_point=None, normal=None):
+        """:meth:`point` as one tuple of plain floats (x, y, z, dx, dy, dz)."""
         x, y, dx, dy = self.planar(t)
         if normal is None or abs(normal[2]) < 1e-6:
-            return np.array([x, y, self._start_xy[2]]), np.array([dx, dy, 0.0])
-        n0, n1, n2 = normal.tolist()
-        p0, p1, p2 = plane_point.tolist()
+            return x, y, self._start_xy[2], dx, dy, 0.0
+        n0, n1, n2 = floats3(normal)
+        p0, p1, p2 = floats3(plane_point)
         z = p2 - (n0 * (x - p0) + n1 * (y - p1)) / n2
         dz = -(n0 * dx + n1 * dy) / n2
-        return np.array([x, y, z]), np.array([dx, dy, dz])
+        return x, y, z, dx, dy, dz
 
     @staticmethod
     def force(t):
@@ -463,9 +477,13 @@ MASTER_GAINS = {
 #: torques into lambda_s). The loop gain scales with 1/w_n^2: with w_n = 6000 it is above 1 for the
 #: heavy A465 (contact lost within 0.05 s with the scripted operator and the human model, whatever
 #: k_pv, k_Fiv); w_n = 2e4 (2.5 um/N) is stable. k_pv = 0.01 keeps the master's virtual wall
-#: k_pv w_n^2 tau = 4000 N/m resolvable at 1 ms (w T ~ 0.26 for the master's 0.06 kg), k_Fiv = 1
-#: (integral time 10 ms). The human-model gains are unused in this mode.
-AGENT_MASTER_GAINS = {**MASTER_GAINS, "k_pv": 0.01, "k_Fiv": 1.0, "omega_n": 20000.0}
+#: k_pv w_n^2 tau = 4000 N/m resolvable at 1 ms (w T ~ 0.26 for the master's 0.06 kg), k_Fiv = 0.5
+#: (integral time 20 ms). k_Fiv = 1 was chosen with the plant on the 1 ms grid; with the plant on
+#: the 0.1 ms grid (a true zero-order hold on the master) it beat against the "human_operator"
+#: policy's own force integral: a burst of |lambda_v - lambda_s| up to 70 N from 2 to 5 s of the
+#: S3 path (no contact loss, hidden by the end-of-run metrics). 0.75 and 0.5 run the 15 s clean on
+#: both grids; 0.5 keeps a factor 2. The human-model gains are unused in this mode.
+AGENT_MASTER_GAINS = {**MASTER_GAINS, "k_pv": 0.01, "k_Fiv": 0.5, "omega_n": 20000.0}
 
 
 class MasterSide:
@@ -507,21 +525,41 @@ class MasterSide:
         self.was_contact = False
         self.lam_v = 0.0
         self.phi_v = 0.0
-        self.j = None  # J_phiv (4.5), one row
+        self.jf = None  # J_phiv (4.5), one row, plain floats
+
+    @property
+    def J(self) -> np.ndarray:
+        """The master's Jacobian at the last sensed q_m, (3, 3)."""
+        return np.array(self.Jf).reshape(3, 3)
+
+    @property
+    def j(self) -> np.ndarray:
+        """J_phiv = n^T J_m (4.5) of the last sample, (3,)."""
+        return np.array(self.jf)
 
     def sense(self, q, dq, force) -> float:
         """Update the virtual surface and force from the master state and received f_e.
 
-        Returns lambda_v (4.7)."""
+        Returns lambda_v (4.7). Keeps the master's tip ``x`` (array) and, in plain floats, ``xf``
+        and the Jacobian row by row ``Jf`` for the env's workspace map."""
         T, zeta, wn = self.dt, self.g["zeta"], self.g["omega_n"]
         kin = self.kin
-        x, J = kin.fk_jacobian(q) if hasattr(kin, "fk_jacobian") else (kin.fk(q), kin.jacobian(q))
-        self.x, self.J = x, J  # the master's tip and Jacobian this sample (reused by the env)
+        if hasattr(kin, "fk_jacobian_floats"):
+            f = kin.fk_jacobian_floats(*q.tolist())
+        else:
+            f = tuple(kin.fk(q).tolist()) + tuple(kin.jacobian(q).ravel().tolist())
+        self.xf, self.Jf = f[:3], f[3:]
+        x = self.x = np.array(self.xf)
         n, contact = self.estimator.update(x, force)  # (4.5) normal from the slave's force
         self.contact = contact
         self.lam_s = norm3(force)
-        self.j = n.dot(J)  # (4.5) J_phiv = n^T J_m, one row
-        self.phi_v = float(n.dot(x - self.estimator.delayed_point))  # (4.4)
+        n1, n2, n3 = n.tolist()
+        a, b, c, d, e, g_, h, i, k = self.Jf
+        j1, j2, j3 = n1 * a + n2 * d + n3 * h, n1 * b + n2 * e + n3 * i, n1 * c + n2 * g_ + n3 * k
+        self.jf = (j1, j2, j3)  # (4.5) J_phiv = n^T J_m
+        x1, x2, x3 = self.xf
+        p1, p2, p3 = self.estimator.delayed_point.tolist()
+        self.phi_v = n1 * (x1 - p1) + n2 * (x2 - p2) + n3 * (x3 - p3)  # (4.4)
         if not contact:
             # no force, no virtual force; the virtual-surface state is held for re-contact
             self.lam_v = 0.0
@@ -531,7 +569,10 @@ class MasterSide:
             self.was_contact = True
         else:
             self.int_phi += T * self.phi_v
-        self.lam_v = float(self.j.dot(dq)) + 2 * zeta * wn * self.phi_v + wn**2 * self.int_phi
+        v1, v2, v3 = dq.tolist()
+        self.lam_v = (
+            (j1 * v1 + j2 * v2 + j3 * v3) + 2 * zeta * wn * self.phi_v + wn**2 * self.int_phi
+        )
         return self.lam_v
 
     def update_force_integrals(self, lam_cmd) -> None:
@@ -572,12 +613,12 @@ class MasterSide:
         k_ph, k_ih, k_vh = g["k_ph"], g["k_ih"], g["k_vh"]
         # in plain floats, component by component (a dozen 3-vector operations per sample)
         q1, q2, q3 = q.tolist()
-        d1, d2, d3 = q_d.tolist()
+        d1, d2, d3 = floats3(q_d)
         e1, e2, e3 = q1 - d1, q2 - d2, q3 - d3
         i1, i2, i3 = self.int_q.tolist()
         i1, i2, i3 = i1 + T * e1, i2 + T * e2, i3 + T * e3
         self.int_q = np.array([i1, i2, i3])
-        v1, v2, v3 = dq_d.tolist()
+        v1, v2, v3 = floats3(dq_d)
         w1 = v1 - (k_ph * e1 + k_ih * i1) / k_vh
         w2 = v2 - (k_ph * e2 + k_ih * i2) / k_vh
         w3 = v3 - (k_ph * e3 + k_ih * i3) / k_vh
@@ -588,7 +629,7 @@ class MasterSide:
                 1.0 + 2 * zeta * wn * T + (wn * T) ** 2
             )
         # Q_v w + J_phiv^+ v_n = w + J_phiv^+ (v_n - J_phiv w) (2.19-2.21), one row J_phiv = j
-        j1, j2, j3 = self.j.tolist()
+        j1, j2, j3 = self.jf
         c = (v_n - (j1 * w1 + j2 * w2 + j3 * w3)) / (j1 * j1 + j2 * j2 + j3 * j3)
         return np.array([w1 + j1 * c, w2 + j2 * c, w3 + j3 * c])
 

@@ -73,7 +73,7 @@ contact loss does not end the episode (it is counted).
 ``operator`` ("human"|"agent"), ``delay_ms`` (>= 0, multiple of 1 ms), ``packet_loss``
 ([0, 1)), ``duration`` (s), ``workspace_scale`` (> 0), ``master_gains``/``slave_gains``
 (overrides of ``SLAVE_GAINS`` and of ``MASTER_GAINS`` for ``"human"``, ``AGENT_MASTER_GAINS``
-for ``"agent"``: w_n = 2e4, k_pv = 0.01, k_Fiv = 1, see their comments), ``render_mode``,
+for ``"agent"``: w_n = 2e4, k_pv = 0.01, k_Fiv = 0.5, see their comments), ``render_mode``,
 ``physics``. Reset options:
 ``delay_ms``, ``packet_loss``, ``surface`` ({"kind": "sphere", "center", "radius"}),
 ``start_gap`` (m, start the slave that far above the sphere top; default 0).
@@ -96,24 +96,32 @@ error < 1.5 mm).
 ## Physics
 | setting | value |
 |---|---|
-| physics dt / control T | 1 ms / 1 ms (1 physics step per env step) |
+| physics dt / control T | 0.1 ms / 1 ms (10 physics steps per env step; spec 0: T/6...T/10) |
 | solver iterations | 10 |
 | contact | rigid (Bullet default ERP/CFM), slop 1e-5 m, restitution 0 |
 | friction | 0 (frictionless, as the thesis's simulations) |
 | gravity | (0, 0, -9.81) m/s^2 for both robots |
 | slave tip | 12 mm ball; the sphere body has radius R - 12 mm so phi(tip centre) = 0 at contact |
-| contact force | sum over ``getContactPoints`` (normal + friction), the force on the tip |
+| contact force | ``getContactPoints`` sum (normal + friction) on the tip, after the last substep |
 
-The master follows the reduced closed loop of the spec in ``"human"`` mode: the env applies
-the torque Y_m theta_m = H_m a + C_m dq + D_m dq + g_m (PyBullet's exact inverse dynamics of
-the master, the thesis's perfect-model assumption) with a = (dq_cmd - dq_m)/T, so the master's
-next velocity is the reduced ODE's. In ``"agent"`` mode the master gets the operator's torque
-plus (4.15) with the non-causal inertia term dropped (spec 7.19): C_m dq + D_m dq + g_m
-- J_phiv^T (k_pv dl_vs + k_Fiv dF_vs).
+Every law runs once per control period T = 1 ms with a zero-order hold: the slave law, the
+master law (4.15), the virtual surface and force (4.4)-(4.7), the human model, the channel and
+the workspace map; PyBullet integrates both robots on the 0.1 ms grid with the torques held.
+The master follows the reduced closed loop of the spec in ``"human"`` mode, evaluated once per
+T (the spec's ODE is written for the sampled master law; its normal rate is solved for
+lambda_v at t + T): the env applies the torque Y_m theta_m = H_m a + C_m dq + D_m dq + g_m
+(PyBullet's exact inverse dynamics of the master, the thesis's perfect-model assumption) with
+a = (dq_cmd - dq_m)/T, held over the 10 substeps, so the master's velocity at t + T is the
+reduced ODE's up to the change of H_m within one period. In ``"agent"`` mode the master gets
+the operator's torque plus (4.15) with the non-causal inertia term dropped (spec 7.19):
+C_m dq + D_m dq + g_m - J_phiv^T (k_pv dl_vs + k_Fiv dF_vs), held over the period.
 
 ## Version History
 * v0: initial release. Retuned (same id) when the A465 table gained the reflected motor inertia:
   start at the slop depth, normal-only pre-load, k_ps = 4000, k_is = 3000, agent-mode master gains.
+  Plant moved (same id) from 1 ms to 0.1 ms physics steps under the unchanged 1 ms control
+  period (issue 8 throughput: the env's per-step Python work over 10 physics steps); figures
+  re-measured.
 """
 
 from __future__ import annotations
@@ -132,7 +140,6 @@ from ..controllers.teleoperation import (
     MasterSide,
     ScalarRRRModel,
     SlaveLaw,
-    ik_velocity,
     norm3,
 )
 from ..metrics import contact_losses, tail
@@ -147,6 +154,7 @@ MASTER_BASE = (0.0, 0.6, 0.0)
 MASTER_NEUTRAL_LOCAL = (0.13, 0.0, 0.12)  # master tip at the start, in its base frame
 FORCE_SCALE = 10.0  # k (5.19)
 TRANSIENT_S = 0.5  # length of the contact-establishment transient in the metrics (s)
+PLANT_SUBSTEPS = 10  # physics steps per 1 ms control period (spec section 0: plant on T/6...T/10)
 
 
 class Channel:
@@ -236,7 +244,9 @@ def _check_channel(delay_ms, packet_loss, dt):
 class TeleoperationEnv(ContactEnv):
     __doc__ = __doc__
 
-    physics = PhysicsSettings(dt=1e-3, steps_per_control=1, solver_iterations=10)
+    physics = PhysicsSettings(
+        dt=1e-3 / PLANT_SUBSTEPS, steps_per_control=PLANT_SUBSTEPS, solver_iterations=10
+    )
     baselines = {
         "paper": "contactgym.controllers.teleoperation:make_paper",
         "paper_low_kvs": "contactgym.controllers.teleoperation:make_paper_low_kvs",
@@ -321,6 +331,8 @@ class TeleoperationEnv(ContactEnv):
         self.surface = surface
         self.start_point = surface.center + np.array([0.0, 0.0, surface.radius + float(gap)])
         self.map = WorkspaceMap(self.master_neutral, self.start_point, self.workspace_scale)
+        self._map_floats = (tuple(self.start_point.tolist()), tuple(self.master_neutral.tolist()))
+        self._map_floats += (self.workspace_scale,)
 
         w = self.world
         # the tip rests at Bullet's slop depth, where a rigid contact is at equilibrium
@@ -394,10 +406,11 @@ class TeleoperationEnv(ContactEnv):
         lam_cmd = FORCE_SCALE * HumanIntent.force(t)  # k lambda_ds (5.19)
         ms.update_force_integrals(lam_cmd)
         est = ms.estimator
-        x_goal, dx_goal = self.intent.point(t, est.delayed_point, est.normal)
+        goal = self.intent.point_floats(t, est.delayed_point, est.normal)
+        x_goal, dx_goal = goal[:3], goal[3:]  # plain floats
         if human:
-            q_d, dq_d = ik_velocity(self.kin_m, x_goal, dx_goal)
-            dq_cmd = ms.human_velocity(q_m, q_d, dq_d, lam_cmd)
+            qd = self.kin_m.ik_velocity_floats(x_goal, dx_goal)
+            dq_cmd = ms.human_velocity(q_m, qd[:3], qd[3:], lam_cmd)
             # Y_m theta_m with the acceleration that gives the reduced ODE's next velocity
             self._master_tau = self.master.inverse_dynamics(q_m, dq_m, (dq_cmd - dq_m) / T)
         else:
@@ -405,15 +418,24 @@ class TeleoperationEnv(ContactEnv):
             self._master_tau = comp + ms.feedback_torque()  # (4.15), inertia term dropped
 
         # master -> slave: the mapped position reference and k lambda_ds
-        x_m = ms.x  # the master's FK and Jacobian at q_m, computed in sense()
-        wmap = self.map
-        x_ref = wmap.c_s + wmap.scale * (x_m - wmap.c_m)  # WorkspaceMap.to_slave
-        dx_ref = wmap.scale * ms.J.dot(dq_m)
+        # WorkspaceMap.to_slave and its velocity, in plain floats from the master's FK and
+        # Jacobian computed in sense()
+        x_m = ms.x
+        m1, m2, m3 = ms.xf
+        a, b, c, d, e, f, g, h, k = ms.Jf
+        v1, v2, v3 = dq_m.tolist()
+        (s1, s2, s3), (c1, c2, c3), sc = self._map_floats
+        x_ref = (s1 + sc * (m1 - c1), s2 + sc * (m2 - c2), s3 + sc * (m3 - c3))
+        dx_ref = (
+            sc * (a * v1 + b * v2 + c * v3),
+            sc * (d * v1 + e * v2 + f * v3),
+            sc * (g * v1 + h * v2 + k * v3),
+        )
         try:
-            q_ref, dq_ref = ik_velocity(self.kin_s, x_ref, dx_ref)
+            ref = self.kin_s.ik_velocity_floats(x_ref, dx_ref)
         except (ValueError, np.linalg.LinAlgError):
-            q_ref, dq_ref = self.ch_ms.held[6:9], self._zeros3  # out of reach: hold
-        packet = self.ch_ms.transmit(np.concatenate((x_ref, dx_ref, q_ref, dq_ref, (lam_cmd,))))
+            ref = (*self.ch_ms.held[6:9].tolist(), 0.0, 0.0, 0.0)  # out of reach: hold
+        packet = self.ch_ms.transmit((*x_ref, *dx_ref, *ref, lam_cmd))
         self._recv = packet
         self._sample = (t, q_s, x_m, x_goal, lam_cmd, ms.lam_v, est.delayed_point, ms.contact)
         slave_obs = {
@@ -434,8 +456,8 @@ class TeleoperationEnv(ContactEnv):
             "q_m": q_m,
             "dq_m": dq_m,
             "x_m": x_m,
-            "x_goal": x_goal,
-            "dx_goal": dx_goal,
+            "x_goal": np.array(x_goal),
+            "dx_goal": np.array(dx_goal),
             "force_feedback": f_recv,
             "lambda_v": np.array([ms.lam_v]),
             "force_cmd": np.array([lam_cmd]),
