@@ -177,6 +177,9 @@ class Channel:
 
     def transmit(self, sample):
         self.sent += 1
+        if self.delay_steps == 0 and self.loss == 0.0:  # an ideal channel: no queue, no draw
+            self.held = np.array(sample, float)
+            return self.held.copy()
         if self.loss > 0.0 and self.rng.random() < self.loss:
             self.dropped += 1
             self.queue.append(None)
@@ -209,14 +212,16 @@ class EpisodeBuffer:
 
     def __init__(self, fields: dict, rows: int):
         self.fields = dict(fields)
-        self.data = {k: np.empty((max(1, rows), *shape)) for k, shape in self.fields.items()}
+        self.capacity = max(1, rows)
+        self.data = {k: np.empty((self.capacity, *shape)) for k, shape in self.fields.items()}
         self.n = 0
 
     def row(self) -> int:
         """Index of the next row (grown as needed); the caller fills ``data[k][i]``."""
         i = self.n
-        if i == len(self.data["t"]):
+        if i == self.capacity:
             self.data = {k: np.concatenate([v, np.empty_like(v)]) for k, v in self.data.items()}
+            self.capacity *= 2
         self.n = i + 1
         return i
 
@@ -370,10 +375,20 @@ class TeleoperationEnv(ContactEnv):
         self._log = EpisodeBuffer(self._log_fields, rows)
         self.episode_log = {}
 
-    #: per-sample log fields and shapes; x_m_mapped, x_goal_mapped, virtual_point, virtual_err
-    #: and q_target are derived from them at episode end
+    #: per-sample log fields and shapes (the scalars share one row write, split at episode end
+    #: into ``_log_scalars``); x_m_mapped, x_goal_mapped, virtual_point, virtual_err and
+    #: q_target are derived at episode end
+    _log_scalars = (
+        "t",
+        "lambda_s",
+        "force_ref",
+        "force_cmd",
+        "lambda_v",
+        "in_contact",
+        "master_contact",
+    )
     _log_fields = {
-        "t": (),
+        "scalars": (len(_log_scalars),),
         "q_s": (3,),
         "x_s": (3,),
         "x_ref": (3,),
@@ -381,12 +396,6 @@ class TeleoperationEnv(ContactEnv):
         "x_m": (3,),
         "x_goal_m": (3,),
         "virtual_point_m": (3,),
-        "lambda_s": (),
-        "force_ref": (),
-        "force_cmd": (),
-        "lambda_v": (),
-        "in_contact": (),
-        "master_contact": (),
     }
 
     # -------------------------------------------------------------------- one sample
@@ -492,32 +501,25 @@ class TeleoperationEnv(ContactEnv):
         d1, d2, d3 = r1 - h1, r2 - h2, r3 - h3
         k = radius / math.sqrt(d1 * d1 + d2 * d2 + d3 * d3)
         t1, t2, t3 = h1 + k * d1, h2 + k * d2, h3 + k * d3
-        x_target = np.array([t1, t2, t3])
         s1, s2, s3 = x_s.tolist()
         lam_s = r.normal_force
         log = self._log
         i = log.row()
         d = log.data
-        d["t"][i] = t
+        d["scalars"][i] = (t, lam_s, force_ref, lam_cmd, lam_v, r.in_contact, master_contact)
         d["q_s"][i] = q_s
         d["x_s"][i] = x_s
         d["x_ref"][i] = x_ref
-        d["x_target"][i] = x_target
+        d["x_target"][i] = (t1, t2, t3)
         d["x_m"][i] = x_m
         d["x_goal_m"][i] = x_goal_m
         d["virtual_point_m"][i] = delayed
-        d["lambda_s"][i] = lam_s
-        d["force_ref"][i] = force_ref
-        d["force_cmd"][i] = lam_cmd
-        d["lambda_v"][i] = lam_v
-        d["in_contact"][i] = r.in_contact
-        d["master_contact"][i] = master_contact
         self._last_errors = (math.hypot(s1 - t1, s2 - t2, s3 - t3), abs(lam_s - force_ref))
         if not self._human:
             # the intended path, mapped and projected on the true sphere (the agent's reward)
             d_goal = self.map.to_slave(x_goal_m) - center
             x_goal = center + radius * d_goal / norm3(d_goal)
-            self._goal_error = (norm3(x_s - x_goal), abs(lam_s - lam_cmd))
+            self._goal_error = (norm3(x_s - np.array(x_goal)), abs(lam_s - lam_cmd))
 
     def _reward(self, obs):
         ex, ef = self._last_errors if self._human else self._goal_error
@@ -538,6 +540,9 @@ class TeleoperationEnv(ContactEnv):
 
     def _episode_log(self):
         log = self._log.arrays()
+        scalars = log.pop("scalars")
+        for k, name in enumerate(self._log_scalars):
+            log[name] = scalars[:, k].copy()
         to_slave = self.map.to_slave
         center, radius = self._sphere
         log["x_m_mapped"] = to_slave(log["x_m"])
