@@ -24,7 +24,6 @@ import math
 import numpy as np
 
 from ..models.arms import AnthropomorphicModel
-from ..models.trajectories import quintic_scalar
 from .base import Policy, torque_to_action
 from .free_motion import FreeMotionLaw
 from .local_surface import LocalSurfaceEstimator
@@ -81,6 +80,23 @@ def tangent_part(j, w) -> np.ndarray:
     return w - j * (j.dot(w) / j.dot(j))
 
 
+class SurfaceEstimate(LocalSurfaceEstimator):
+    """:class:`LocalSurfaceEstimator` with a leaner :meth:`update` for ndarray inputs (the same
+    values: the norm is sqrt(f.f) as in np.linalg.norm, ~3 us a sample saved) that also keeps the
+    force magnitude ``mag``; smoothing, if set, goes through the parent."""
+
+    def update(self, x, force):
+        if self.smoothing > 0.0 or type(force) is not np.ndarray or type(x) is not np.ndarray:
+            self.mag = norm3(np.asarray(force, float))
+            return super().update(x, force)
+        mag = self.mag = math.sqrt(force.dot(force))
+        self.in_contact = mag > self.min_force
+        if self.in_contact:
+            self.normal = force / mag  # (3.5)
+        self._points.append(x.copy())
+        return self.normal, self.in_contact
+
+
 class ScalarRRRModel(AnthropomorphicModel):
     """:class:`AnthropomorphicModel` with fk, jacobian and ik in scalar ``math``: the same formulas
     (results equal to the last ulp or two: libm's atan2/hypot against numpy's), ~2 us a call
@@ -115,11 +131,19 @@ class ScalarRRRModel(AnthropomorphicModel):
             return super().fk(q), super().jacobian(q)
 
     def _fk_jacobian(self, q, with_jacobian):
-        f = self.fk_jacobian_floats(*q.tolist())
-        x = np.array(f[:3])
         if not with_jacobian:
-            return x
-        return x, np.array((f[3:6], f[6:9], f[9:12]))
+            return np.array(self.fk_floats(*q.tolist()))
+        f = self.fk_jacobian_floats(*q.tolist())
+        return np.array(f[:3]), np.array((f[3:6], f[6:9], f[9:12]))
+
+    def fk_floats(self, q1, q2, q3):
+        """fk as 3 plain floats (the same operations as :meth:`fk_jacobian_floats`)."""
+        a2, a3 = self.a2, self.a3
+        r = a2 * math.cos(q2) + a3 * math.cos(q2 + q3)
+        px, py = r * math.cos(q1), r * math.sin(q1)
+        (bx, by, bz), (c, s) = self._base, self._cs
+        z = self.d1 + a2 * math.sin(q2) + a3 * math.sin(q2 + q3)
+        return bx + (c * px - s * py), by + (s * px + c * py), bz + z
 
     def fk_jacobian_floats(self, q1, q2, q3):
         """fk (3 floats) and the Jacobian row by row (9 floats), one tuple of 12 plain floats."""
@@ -218,7 +242,7 @@ class SlaveLaw:
         self.g = dict(gains)
         self.start_point = np.asarray(start_point, float)
         self.normal0 = np.asarray(normal0, float)
-        self.estimator = LocalSurfaceEstimator(delay_steps, min_force)
+        self.estimator = SurfaceEstimate(delay_steps, min_force)
         self.recovery = FreeMotionLaw(
             model, self.g.get("recovery_kp", 2000.0), self.g.get("recovery_kv", 60.0)
         )
@@ -260,7 +284,7 @@ class SlaveLaw:
         self.mode = "contact"
         if in_contact:
             self.last_contact_point = x.copy()
-        lam = norm3(force)
+        lam = self.estimator.mag
         j = n.dot(J)  # (4.14) J_phis = n^T J_s, one row
         if not self.loaded:
             self._preload(q, j)
@@ -415,8 +439,10 @@ class HumanIntent:
             return 0.0, 0.0
         if t >= t1:
             return 1.0, 0.0
-        s, ds, _ = quintic_scalar(t - t0, t1 - t0)
-        return s, ds
+        # quintic_scalar(t - t0, t1 - t0) without its unused second derivative (same values)
+        tf = t1 - t0
+        u = min(max((t - t0) / tf, 0.0), 1.0)
+        return u**3 * (10 - 15 * u + 6 * u**2), 30 * u**2 * (1 - u) ** 2 / tf
 
     def planar(self, t):
         """(x, y) and their rates of the intended path, plain floats (x, y, dx, dy)."""
@@ -436,8 +462,10 @@ class HumanIntent:
         x, y, dx, dy = self.planar(t)
         if normal is None or abs(normal[2]) < 1e-6:
             return x, y, self._start_xy[2], dx, dy, 0.0
-        n0, n1, n2 = floats3(normal)
-        p0, p1, p2 = floats3(plane_point)
+        n0, n1, n2 = normal.tolist() if type(normal) is np.ndarray else floats3(normal)
+        p0, p1, p2 = (
+            plane_point.tolist() if type(plane_point) is np.ndarray else floats3(plane_point)
+        )
         z = p2 - (n0 * (x - p0) + n1 * (y - p1)) / n2
         dz = -(n0 * dx + n1 * dy) / n2
         return x, y, z, dx, dy, dz
@@ -514,7 +542,7 @@ class MasterSide:
         self.dt = float(dt)
         self.g = dict(gains)
         self.k = float(force_scale)
-        self.estimator = LocalSurfaceEstimator(delay_steps, min_force)
+        self.estimator = SurfaceEstimate(delay_steps, min_force)
 
     def reset(self, x0, normal0) -> None:
         self.estimator.reset(x0, normal0)
@@ -552,7 +580,7 @@ class MasterSide:
         x = self.x = np.array(self.xf)
         n, contact = self.estimator.update(x, force)  # (4.5) normal from the slave's force
         self.contact = contact
-        self.lam_s = norm3(force)
+        self.lam_s = self.estimator.mag
         n1, n2, n3 = n.tolist()
         a, b, c, d, e, g_, h, i, k = self.Jf
         j1, j2, j3 = n1 * a + n2 * d + n3 * h, n1 * b + n2 * e + n3 * i, n1 * c + n2 * g_ + n3 * k
@@ -608,7 +636,11 @@ class MasterSide:
         return num / (g["k_pv"] + g["k_fh"])
 
     def human_velocity(self, q, q_d, dq_d, lam_cmd) -> np.ndarray:
-        """Master joint velocity of the reduced closed loop (spec section 4 [REC])."""
+        """Master joint velocity of the reduced closed loop (spec section 4 [REC]), (3,)."""
+        return np.array(self.human_velocity_floats(q, q_d, dq_d, lam_cmd))
+
+    def human_velocity_floats(self, q, q_d, dq_d, lam_cmd) -> tuple:
+        """:meth:`human_velocity` as a tuple of three plain floats."""
         g, T, zeta, wn = self.g, self.dt, self.g["zeta"], self.g["omega_n"]
         k_ph, k_ih, k_vh = g["k_ph"], g["k_ih"], g["k_vh"]
         # in plain floats, component by component (a dozen 3-vector operations per sample)
@@ -631,7 +663,7 @@ class MasterSide:
         # Q_v w + J_phiv^+ v_n = w + J_phiv^+ (v_n - J_phiv w) (2.19-2.21), one row J_phiv = j
         j1, j2, j3 = self.jf
         c = (v_n - (j1 * w1 + j2 * w2 + j3 * w3)) / (j1 * j1 + j2 * j2 + j3 * j3)
-        return np.array([w1 + j1 * c, w2 + j2 * c, w3 + j3 * c])
+        return w1 + j1 * c, w2 + j2 * c, w3 + j3 * c
 
 
 # ------------------------------------------------------------------ operator baseline

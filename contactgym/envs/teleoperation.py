@@ -419,9 +419,11 @@ class TeleoperationEnv(ContactEnv):
         x_goal, dx_goal = goal[:3], goal[3:]  # plain floats
         if human:
             qd = self.kin_m.ik_velocity_floats(x_goal, dx_goal)
-            dq_cmd = ms.human_velocity(q_m, qd[:3], qd[3:], lam_cmd)
+            w1, w2, w3 = ms.human_velocity_floats(q_m, qd[:3], qd[3:], lam_cmd)
+            v1, v2, v3 = dq_m.tolist()
             # Y_m theta_m with the acceleration that gives the reduced ODE's next velocity
-            self._master_tau = self.master.inverse_dynamics(q_m, dq_m, (dq_cmd - dq_m) / T)
+            accel = ((w1 - v1) / T, (w2 - v2) / T, (w3 - v3) / T)
+            self._master_tau = self.master.inverse_dynamics(q_m, dq_m, accel)
         else:
             comp = self.master.inverse_dynamics(q_m, dq_m, self._zeros3)
             self._master_tau = comp + ms.feedback_torque()  # (4.15), inertia term dropped
