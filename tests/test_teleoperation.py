@@ -13,8 +13,11 @@ from contactgym.controllers.teleoperation import (
     MASTER_GAINS,
     SLAVE_GAINS,
     MasterSide,
+    ScalarRRRModel,
+    solve3,
 )
 from contactgym.envs.teleoperation import Channel, TeleoperationEnv, evaluation_cases
+from contactgym.models.arms import AnthropomorphicModel, haptic_master_spec, spatial_a465_spec
 
 ENV_ID = "contactgym/Teleoperation-v0"
 
@@ -118,6 +121,36 @@ def test_baselines_refuse_the_other_mode():
 
 
 # ------------------------------------------------------------------------ kinematics
+@pytest.mark.parametrize(
+    "spec, base, yaw",
+    [(spatial_a465_spec, (0.0, 0.0, 0.0), 0.0), (haptic_master_spec, (0.1, 0.6, 0.2), 0.7)],
+)
+def test_scalar_model_equals_the_models_layer(spec, base, yaw):
+    """The env's scalar-math RRR model and solve3 give the models layer's values (to rounding)."""
+    ref = AnthropomorphicModel(spec(), base_xyz=base, base_yaw=yaw)
+    fast = ScalarRRRModel(spec(), base_xyz=base, base_yaw=yaw)
+    rng = np.random.default_rng(0)
+    for _ in range(200):
+        q = rng.uniform(-2.0, 2.0, 3)
+        q[2] = -abs(q[2]) - 0.2  # elbow up, away from the stretched-arm singularity
+        dx, u = rng.normal(size=3), rng.normal(size=3)
+        np.testing.assert_allclose(fast.fk(q), ref.fk(q), rtol=0, atol=1e-15)
+        np.testing.assert_allclose(fast.jacobian(q), ref.jacobian(q), rtol=0, atol=1e-15)
+        np.testing.assert_allclose(fast.jacobian_dot(q, u), ref.jacobian_dot(q, u), atol=1e-15)
+        x = ref.fk(q)
+        np.testing.assert_allclose(fast.ik(x), ref.ik(x), rtol=0, atol=1e-13)
+        q_ik, dq = fast.ik_velocity(x, dx)
+        dq_ref = np.linalg.solve(ref.jacobian(ref.ik(x)), dx)
+        np.testing.assert_allclose(q_ik, ref.ik(x), rtol=0, atol=1e-13)
+        np.testing.assert_allclose(dq, dq_ref, rtol=1e-10, atol=1e-12)
+        J = ref.jacobian(q)
+        np.testing.assert_allclose(solve3(J, dx), np.linalg.solve(J, dx), rtol=1e-10, atol=1e-12)
+    with pytest.raises(ValueError):
+        fast.ik(np.array([5.0, 0.0, 0.0]))
+    with pytest.raises(np.linalg.LinAlgError):
+        solve3(np.ones((3, 3)), np.ones(3))
+
+
 def test_mapping_round_trip():
     """Slave FK of the mapped IK equals the master's mapped point (thesis 4.5)."""
     env = TeleoperationEnv(duration=0.01)
@@ -299,6 +332,26 @@ def test_agent_mode_with_a_scripted_operator():
     x_s = u.episode_log["x_s"]
     assert x_s[-1, 0] - x_s[0, 0] > 0.005
     assert m["slave_cart_err_max_mm"] < 1.5
+    env.close()
+
+
+def test_agent_mode_human_operator_keeps_lambda_v_on_lambda_s():
+    """The human-model operator policy on the master (4.8) with the master law (4.15): after the
+    first-contact transient lambda_v stays on lambda_s along the S3 path (with k_Fiv = 1 on the
+    0.1 ms plant grid the two force integrals beat, |lambda_v - lambda_s| up to 70 N at 2-5 s)."""
+    env = gym.make(ENV_ID, operator="agent", duration=4.0)
+    obs, _ = env.reset(seed=0)
+    policy = contactgym.make_baseline(env, "human_operator")
+    policy.reset(seed=0)
+    while True:
+        obs, _, term, trunc, info = env.step(policy(obs))
+        if term or trunc:
+            break
+    assert not info["episode_metrics"]["unstable"]
+    assert info["episode_metrics"]["contact_losses"] == 0
+    log = env.unwrapped.episode_log
+    after = log["t"] > 0.5
+    assert np.max(np.abs(log["lambda_v"] - log["lambda_s"])[after]) < 0.1
     env.close()
 
 

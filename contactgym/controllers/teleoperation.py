@@ -19,13 +19,193 @@ minus sign); the env's agent action is the operator's *applied* torque, -tau_h.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
-from ..models.projections import rank1_projections
-from ..models.trajectories import quintic, sine_force
+from ..models.arms import AnthropomorphicModel
 from .base import Policy, torque_to_action
 from .free_motion import FreeMotionLaw
 from .local_surface import LocalSurfaceEstimator
+
+# ------------------------------------------------------------------------ hot-path math
+
+
+def _cramer3(A9, b3):
+    """A^-1 b by Cramer's rule, A as 9 floats row by row, b as 3 floats; a tuple of 3 floats."""
+    a, b_, c, d, e, f, g, h, i = A9
+    u, v, w = b3
+    m1, m2, m3 = e * i - f * h, f * g - d * i, d * h - e * g  # cofactors of row 0
+    det = a * m1 + b_ * m2 + c * m3
+    if det == 0.0:
+        raise np.linalg.LinAlgError("Singular matrix")
+    r = 1.0 / det
+    return (
+        (u * m1 + v * (c * h - b_ * i) + w * (b_ * f - c * e)) * r,
+        (u * m2 + v * (a * i - c * g) + w * (c * d - a * f)) * r,
+        (u * m3 + v * (b_ * g - a * h) + w * (a * e - b_ * d)) * r,
+    )
+
+
+def solve3(A, b) -> np.ndarray:
+    """x = A^-1 b for a 3x3 A by Cramer's rule in plain floats (~2 us; np.linalg.solve costs
+    ~20 us on a 3x3). Raises LinAlgError where A is exactly singular, as np.linalg.solve does;
+    the values agree with it to rounding (a few ulp on the well-conditioned Jacobians here)."""
+    return np.array(_cramer3(A.ravel().tolist(), b.tolist()))
+
+
+def ik_velocity(kin, x, dx):
+    """(q, dq) = (IK(x), J(q)^-1 dx): the model's fused :meth:`ScalarRRRModel.ik_velocity` where
+    it has one, else ``kin.ik`` and :func:`solve3`."""
+    fused = getattr(kin, "ik_velocity", None)
+    if fused is not None:
+        return fused(x, dx)
+    q = kin.ik(x)
+    return q, solve3(kin.jacobian(q), dx)
+
+
+def floats3(v) -> tuple:
+    """A 3-vector (array, list or tuple) as a sequence of plain floats (a tuple stays as is)."""
+    return v if type(v) is tuple else np.asarray(v, float).tolist()
+
+
+def norm3(v) -> float:
+    """||v|| of a 3-vector, the same value as np.linalg.norm (sqrt of the dot) at ~1/5 the cost."""
+    return math.sqrt(v.dot(v))
+
+
+def tangent_part(j, w) -> np.ndarray:
+    """Q w with Q = I - J_phi^+ J_phi of one constraint row j (2.19-2.21): w - j (j.w)/(j.j),
+    without forming Q."""
+    return w - j * (j.dot(w) / j.dot(j))
+
+
+class SurfaceEstimate(LocalSurfaceEstimator):
+    """:class:`LocalSurfaceEstimator` with a leaner :meth:`update` for ndarray inputs (the same
+    values: the norm is sqrt(f.f) as in np.linalg.norm, ~3 us a sample saved) that also keeps the
+    force magnitude ``mag``; smoothing, if set, goes through the parent."""
+
+    def update(self, x, force):
+        if self.smoothing > 0.0 or type(force) is not np.ndarray or type(x) is not np.ndarray:
+            self.mag = norm3(np.asarray(force, float))
+            return super().update(x, force)
+        mag = self.mag = math.sqrt(force.dot(force))
+        self.in_contact = mag > self.min_force
+        if self.in_contact:
+            self.normal = force / mag  # (3.5)
+        self._points.append(x.copy())
+        return self.normal, self.in_contact
+
+
+class ScalarRRRModel(AnthropomorphicModel):
+    """:class:`AnthropomorphicModel` with fk, jacobian and ik in scalar ``math``: the same formulas
+    (results equal to the last ulp or two: libm's atan2/hypot against numpy's), ~2 us a call
+    instead of 9-15 us. Complex input (``jacobian_dot``'s complex step) goes to the parent."""
+
+    def __init__(self, spec, base_xyz=(0, 0, 0), base_yaw=0.0):
+        super().__init__(spec, base_xyz=base_xyz, base_yaw=base_yaw)
+        self._base = tuple(float(v) for v in self.base_xyz)
+        self._cs = (math.cos(self.base_yaw), math.sin(self.base_yaw))
+
+    def fk(self, q):
+        """Tip position in the world (see :meth:`AnthropomorphicModel.fk`)."""
+        try:
+            return self._fk_jacobian(q, False)
+        except (AttributeError, TypeError):  # not a real ndarray (a list, complex values)
+            return super().fk(q)
+
+    tip_position = fk
+
+    def jacobian(self, q):
+        """d fk / dq in the world frame, (3, 3) (see :meth:`AnthropomorphicModel.jacobian`)."""
+        try:
+            return self._fk_jacobian(q, True)[1]
+        except (AttributeError, TypeError):
+            return super().jacobian(q)
+
+    def fk_jacobian(self, q):
+        """(fk(q), jacobian(q)) from one set of sines and cosines."""
+        try:
+            return self._fk_jacobian(q, True)
+        except (AttributeError, TypeError):
+            return super().fk(q), super().jacobian(q)
+
+    def _fk_jacobian(self, q, with_jacobian):
+        if not with_jacobian:
+            return np.array(self.fk_floats(*q.tolist()))
+        f = self.fk_jacobian_floats(*q.tolist())
+        return np.array(f[:3]), np.array((f[3:6], f[6:9], f[9:12]))
+
+    def fk_floats(self, q1, q2, q3):
+        """fk as 3 plain floats (the same operations as :meth:`fk_jacobian_floats`)."""
+        a2, a3 = self.a2, self.a3
+        r = a2 * math.cos(q2) + a3 * math.cos(q2 + q3)
+        px, py = r * math.cos(q1), r * math.sin(q1)
+        (bx, by, bz), (c, s) = self._base, self._cs
+        z = self.d1 + a2 * math.sin(q2) + a3 * math.sin(q2 + q3)
+        return bx + (c * px - s * py), by + (s * px + c * py), bz + z
+
+    def fk_jacobian_floats(self, q1, q2, q3):
+        """fk (3 floats) and the Jacobian row by row (9 floats), one tuple of 12 plain floats."""
+        c1, s1 = math.cos(q1), math.sin(q1)
+        c2, s2 = math.cos(q2), math.sin(q2)
+        c23, s23 = math.cos(q2 + q3), math.sin(q2 + q3)
+        a2, a3 = self.a2, self.a3
+        r = a2 * c2 + a3 * c23
+        px, py = r * c1, r * s1
+        (bx, by, bz), (c, s) = self._base, self._cs
+        dr2, dr3 = -a2 * s2 - a3 * s23, -a3 * s23
+        # rows (x, y) of the arm-frame Jacobian, rotated by the base yaw; row z is unrotated
+        x0, x1, x2 = -r * s1, dr2 * c1, dr3 * c1
+        y0, y1, y2 = r * c1, dr2 * s1, dr3 * s1
+        return (
+            bx + (c * px - s * py),
+            by + (s * px + c * py),
+            bz + (self.d1 + a2 * s2 + a3 * s23),
+            c * x0 - s * y0,
+            c * x1 - s * y1,
+            c * x2 - s * y2,
+            s * x0 + c * y0,
+            s * x1 + c * y1,
+            s * x2 + c * y2,
+            0.0,
+            r,
+            a3 * c23,
+        )
+
+    def ik(self, x, elbow_up: bool = True):
+        """Tip position (world) -> q, elbow up (see :meth:`AnthropomorphicModel.ik`)."""
+        return np.array(self._ik(floats3(x), elbow_up))
+
+    def ik_velocity(self, x, dx):
+        """(q, dq) = (ik(x), jacobian(q)^-1 dx) in one pass of floats (elbow up); ValueError out of
+        reach, LinAlgError where the Jacobian is exactly singular (as :func:`solve3`)."""
+        f = self.ik_velocity_floats(floats3(x), floats3(dx))
+        return np.array(f[:3]), np.array(f[3:])
+
+    def ik_velocity_floats(self, x, dx):
+        """:meth:`ik_velocity` on 3-tuples of floats; returns (q1, q2, q3, dq1, dq2, dq3)."""
+        q = self._ik(x, True)
+        return q + _cramer3(self.fk_jacobian_floats(*q)[3:], dx)
+
+    def _ik(self, x, elbow_up):
+        (bx, by, bz), (c, s) = self._base, self._cs
+        x0, x1, x2 = floats3(x)
+        dx, dy = x0 - bx, x1 - by
+        px, py, pz = c * dx + s * dy, c * dy - s * dx, x2 - bz
+        a2, a3 = self.a2, self.a3
+        q1 = math.atan2(py, px)
+        r = math.hypot(px, py)
+        z = pz - self.d1
+        c3 = (r * r + z * z - a2 * a2 - a3 * a3) / (2 * a2 * a3)
+        if abs(c3) > 1.0:
+            raise ValueError(f"point {tuple(np.round(x, 4))} is out of reach of {self.spec.name}")
+        s3 = math.sqrt(1.0 - c3 * c3)
+        if elbow_up:
+            s3 = -s3
+        q2 = math.atan2(z, r) - math.atan2(a3 * s3, a2 + a3 * c3)
+        return q1, q2, math.atan2(s3, c3)
+
 
 # ----------------------------------------------------------------------------- slave
 
@@ -62,7 +242,7 @@ class SlaveLaw:
         self.g = dict(gains)
         self.start_point = np.asarray(start_point, float)
         self.normal0 = np.asarray(normal0, float)
-        self.estimator = LocalSurfaceEstimator(delay_steps, min_force)
+        self.estimator = SurfaceEstimate(delay_steps, min_force)
         self.recovery = FreeMotionLaw(
             model, self.g.get("recovery_kp", 2000.0), self.g.get("recovery_kv", 60.0)
         )
@@ -81,17 +261,17 @@ class SlaveLaw:
         self.missed = 0
         self.had_contact = False
 
-    def _preload(self, q, J_phi) -> None:
-        # only the normal part: k_Fs dF_s = (J_phi J_phi^T)^-1 J_phi g(q0)
+    def _preload(self, q, j) -> None:
+        # only the normal part: k_Fs dF_s = (J_phi J_phi^T)^-1 J_phi g(q0), J_phi = j (one row)
         grav = self.model.gravity(q)
-        self.dF = float(J_phi[0] @ grav) / float(J_phi[0] @ J_phi[0]) / self.g["k_Fs"]
+        self.dF = float(j @ grav) / float(j @ j) / self.g["k_Fs"]
         self.loaded = True
 
     def torque(self, q, dq, force, x_ref, dx_ref, lam_ref) -> np.ndarray:
         """One sample of (4.11); all inputs are what the slave observes. Returns tau_s (3,)."""
         g, T = self.g, self.dt
-        x = self.kin.fk(q)
-        J = self.kin.jacobian(q)
+        kin = self.kin
+        x, J = kin.fk_jacobian(q) if hasattr(kin, "fk_jacobian") else (kin.fk(q), kin.jacobian(q))
         n, in_contact = self.estimator.update(x, force)  # (3.5)
         self.missed = 0 if in_contact else self.missed + 1
         self.had_contact = self.had_contact or in_contact
@@ -104,29 +284,47 @@ class SlaveLaw:
         self.mode = "contact"
         if in_contact:
             self.last_contact_point = x.copy()
-        lam = float(np.linalg.norm(force))
-        J_phi = self.estimator.joint_gradient(J)  # (4.14) J_phis = n^T J_s
+        lam = self.estimator.mag
+        j = n.dot(J)  # (4.14) J_phis = n^T J_s, one row
         if not self.loaded:
-            self._preload(q, J_phi)
-        # desired point on the local tangent plane through x(t - tau) (5.1)
-        x_p = self.estimator.delayed_point
-        x_d = x_ref - n * float(n @ (x_ref - x_p))
-        dx_d = dx_ref - n * float(n @ dx_ref)
+            self._preload(q, j)
+        # desired point on the local tangent plane through x(t - tau) (5.1); plain floats
+        # component by component from here on (some thirty 3-vector operations per sample)
+        n1, n2, n3 = n.tolist()
+        r1, r2, r3 = x_ref.tolist()
+        p1, p2, p3 = self.estimator.delayed_point.tolist()
+        v1, v2, v3 = dx_ref.tolist()
+        h = n1 * (r1 - p1) + n2 * (r2 - p2) + n3 * (r3 - p3)
+        dh = n1 * v1 + n2 * v2 + n3 * v3
+        x_d = (r1 - n1 * h, r2 - n2 * h, r3 - n3 * h)
+        dx_d = np.array([v1 - n1 * dh, v2 - n2 * dh, v3 - n3 * dh])
         try:
-            q_d = self.kin.ik(x_d)
-            dq_d = np.linalg.solve(self.kin.jacobian(q_d), dx_d)
+            q_d, dq_d = ik_velocity(self.kin, x_d, dx_d)
         except (ValueError, np.linalg.LinAlgError):
             # reference out of the slave's reach: hold the last reachable one
             q_d = q.copy() if self.q_d is None else self.q_d
             dq_d = np.zeros(3)
         self.q_d = q_d
-        _, Q = rank1_projections(J_phi[0])
-        e, de = q - q_d, dq - dq_d  # (4.12)
-        self.int_q = self.int_q + T * e
+        a1, a2, a3 = q.tolist()
+        b1, b2, b3 = q_d.tolist()
+        c1, c2, c3 = dq.tolist()
+        d1, d2, d3 = dq_d.tolist()
+        e1, e2, e3 = a1 - b1, a2 - b2, a3 - b3  # (4.12)
+        de1, de2, de3 = c1 - d1, c2 - d2, c3 - d3
+        i1, i2, i3 = self.int_q.tolist()
+        i1, i2, i3 = i1 + T * e1, i2 + T * e2, i3 + T * e3
+        self.int_q = np.array([i1, i2, i3])
         self.dF = self.dF + T * (lam - lam_ref)  # (4.13)
-        tau = -Q @ (g["k_vs"] * de + g["k_ps"] * e + g["k_is"] * self.int_q)  # (4.11)
-        tau = tau - J_phi[0] * (lam_ref - g["k_Fs"] * self.dF)
-        return tau
+        kv, kp, ki = g["k_vs"], g["k_ps"], g["k_is"]
+        w1 = kv * de1 + kp * e1 + ki * i1
+        w2 = kv * de2 + kp * e2 + ki * i2
+        w3 = kv * de3 + kp * e3 + ki * i3
+        # (4.11): -Q_s w - J_phis^T (lambda_ref - k_Fs dF_s), Q_s w = w - j (j.w)/(j.j) (2.21)
+        j1, j2, j3 = j.tolist()
+        c = (j1 * w1 + j2 * w2 + j3 * w3) / (j1 * j1 + j2 * j2 + j3 * j3) - (
+            lam_ref - g["k_Fs"] * self.dF
+        )
+        return np.array([j1 * c - w1, j2 * c - w2, j3 * c - w3])
 
 
 #: Published slave gains (the thesis gives none, spec 7.15), chosen for the spatial A465 table with
@@ -230,6 +428,7 @@ class HumanIntent:
 
     def __init__(self, start, dx=0.07, dy=0.07, times=(0.0, 5.0, 10.0)):
         self.start = np.asarray(start, float)
+        self._start_xy = tuple(self.start.tolist())
         self.dx, self.dy = float(dx), float(dy)
         self.times = tuple(float(t) for t in times)
 
@@ -240,32 +439,41 @@ class HumanIntent:
             return 0.0, 0.0
         if t >= t1:
             return 1.0, 0.0
-        s, ds, _ = quintic(t, t0, t1)
-        return s, ds
+        # quintic_scalar(t - t0, t1 - t0) without its unused second derivative (same values)
+        tf = t1 - t0
+        u = min(max((t - t0) / tf, 0.0), 1.0)
+        return u**3 * (10 - 15 * u + 6 * u**2), 30 * u**2 * (1 - u) ** 2 / tf
 
     def planar(self, t):
-        """(x, y) and their rates of the intended path."""
+        """(x, y) and their rates of the intended path, plain floats (x, y, dx, dy)."""
         t0, t1, t2 = self.times
         sx, dsx = self._scaling(t, t0, t1)
         sy, dsy = self._scaling(t, t1, t2)
-        xy = self.start[:2] + np.array([self.dx * sx, self.dy * sy])
-        return xy, np.array([self.dx * dsx, self.dy * dsy])
+        x0, y0, _ = self._start_xy
+        return x0 + self.dx * sx, y0 + self.dy * sy, self.dx * dsx, self.dy * dsy
 
     def point(self, t, plane_point=None, normal=None):
         """Intended tip point and velocity (3,), z on the plane (point, normal) if given."""
-        xy, dxy = self.planar(t)
+        f = self.point_floats(t, plane_point, normal)
+        return np.array(f[:3]), np.array(f[3:])
+
+    def point_floats(self, t, plane_point=None, normal=None):
+        """:meth:`point` as one tuple of plain floats (x, y, z, dx, dy, dz)."""
+        x, y, dx, dy = self.planar(t)
         if normal is None or abs(normal[2]) < 1e-6:
-            return np.array([xy[0], xy[1], self.start[2]]), np.array([dxy[0], dxy[1], 0.0])
-        n = normal
-        dxp, dyp = xy[0] - plane_point[0], xy[1] - plane_point[1]
-        z = plane_point[2] - (n[0] * dxp + n[1] * dyp) / n[2]
-        dz = -(n[0] * dxy[0] + n[1] * dxy[1]) / n[2]
-        return np.array([xy[0], xy[1], z]), np.array([dxy[0], dxy[1], dz])
+            return x, y, self._start_xy[2], dx, dy, 0.0
+        n0, n1, n2 = normal.tolist() if type(normal) is np.ndarray else floats3(normal)
+        p0, p1, p2 = (
+            plane_point.tolist() if type(plane_point) is np.ndarray else floats3(plane_point)
+        )
+        z = p2 - (n0 * (x - p0) + n1 * (y - p1)) / n2
+        dz = -(n0 * dx + n1 * dy) / n2
+        return x, y, z, dx, dy, dz
 
     @staticmethod
     def force(t):
-        """lambda_ds = 2 + sin t (5.19), before the force scale k."""
-        return sine_force(t, 2.0, 1.0, 1.0)[0]
+        """lambda_ds = 2 + sin t (5.19), before the force scale k (:func:`sine_force`'s value)."""
+        return 2.0 + 1.0 * math.sin(1.0 * t)
 
 
 #: Master-side gains: human model (4.8), master law (4.15), virtual force (4.7); none is in the
@@ -297,9 +505,13 @@ MASTER_GAINS = {
 #: torques into lambda_s). The loop gain scales with 1/w_n^2: with w_n = 6000 it is above 1 for the
 #: heavy A465 (contact lost within 0.05 s with the scripted operator and the human model, whatever
 #: k_pv, k_Fiv); w_n = 2e4 (2.5 um/N) is stable. k_pv = 0.01 keeps the master's virtual wall
-#: k_pv w_n^2 tau = 4000 N/m resolvable at 1 ms (w T ~ 0.26 for the master's 0.06 kg), k_Fiv = 1
-#: (integral time 10 ms). The human-model gains are unused in this mode.
-AGENT_MASTER_GAINS = {**MASTER_GAINS, "k_pv": 0.01, "k_Fiv": 1.0, "omega_n": 20000.0}
+#: k_pv w_n^2 tau = 4000 N/m resolvable at 1 ms (w T ~ 0.26 for the master's 0.06 kg), k_Fiv = 0.5
+#: (integral time 20 ms). k_Fiv = 1 was chosen with the plant on the 1 ms grid; with the plant on
+#: the 0.1 ms grid (a true zero-order hold on the master) it beat against the "human_operator"
+#: policy's own force integral: a burst of |lambda_v - lambda_s| up to 70 N from 2 to 5 s of the
+#: S3 path (no contact loss, hidden by the end-of-run metrics). 0.75 and 0.5 run the 15 s clean on
+#: both grids; 0.5 keeps a factor 2. The human-model gains are unused in this mode.
+AGENT_MASTER_GAINS = {**MASTER_GAINS, "k_pv": 0.01, "k_Fiv": 0.5, "omega_n": 20000.0}
 
 
 class MasterSide:
@@ -330,7 +542,7 @@ class MasterSide:
         self.dt = float(dt)
         self.g = dict(gains)
         self.k = float(force_scale)
-        self.estimator = LocalSurfaceEstimator(delay_steps, min_force)
+        self.estimator = SurfaceEstimate(delay_steps, min_force)
 
     def reset(self, x0, normal0) -> None:
         self.estimator.reset(x0, normal0)
@@ -341,21 +553,41 @@ class MasterSide:
         self.was_contact = False
         self.lam_v = 0.0
         self.phi_v = 0.0
-        self.J_phi = None
+        self.jf = None  # J_phiv (4.5), one row, plain floats
+
+    @property
+    def J(self) -> np.ndarray:
+        """The master's Jacobian at the last sensed q_m, (3, 3)."""
+        return np.array(self.Jf).reshape(3, 3)
+
+    @property
+    def j(self) -> np.ndarray:
+        """J_phiv = n^T J_m (4.5) of the last sample, (3,)."""
+        return np.array(self.jf)
 
     def sense(self, q, dq, force) -> float:
         """Update the virtual surface and force from the master state and received f_e.
 
-        Returns lambda_v (4.7)."""
+        Returns lambda_v (4.7). Keeps the master's tip ``x`` (array) and, in plain floats, ``xf``
+        and the Jacobian row by row ``Jf`` for the env's workspace map."""
         T, zeta, wn = self.dt, self.g["zeta"], self.g["omega_n"]
-        x = self.kin.fk(q)
-        J = self.kin.jacobian(q)
-        self.x, self.J = x, J  # the master's tip and Jacobian this sample (reused by the env)
+        kin = self.kin
+        if hasattr(kin, "fk_jacobian_floats"):
+            f = kin.fk_jacobian_floats(*q.tolist())
+        else:
+            f = tuple(kin.fk(q).tolist()) + tuple(kin.jacobian(q).ravel().tolist())
+        self.xf, self.Jf = f[:3], f[3:]
+        x = self.x = np.array(self.xf)
         n, contact = self.estimator.update(x, force)  # (4.5) normal from the slave's force
         self.contact = contact
-        self.lam_s = float(np.linalg.norm(force))
-        self.J_phi = self.estimator.joint_gradient(J)  # (4.5)
-        self.phi_v = self.estimator.phi(x)  # (4.4)
+        self.lam_s = self.estimator.mag
+        n1, n2, n3 = n.tolist()
+        a, b, c, d, e, g_, h, i, k = self.Jf
+        j1, j2, j3 = n1 * a + n2 * d + n3 * h, n1 * b + n2 * e + n3 * i, n1 * c + n2 * g_ + n3 * k
+        self.jf = (j1, j2, j3)  # (4.5) J_phiv = n^T J_m
+        x1, x2, x3 = self.xf
+        p1, p2, p3 = self.estimator.delayed_point.tolist()
+        self.phi_v = n1 * (x1 - p1) + n2 * (x2 - p2) + n3 * (x3 - p3)  # (4.4)
         if not contact:
             # no force, no virtual force; the virtual-surface state is held for re-contact
             self.lam_v = 0.0
@@ -365,7 +597,10 @@ class MasterSide:
             self.was_contact = True
         else:
             self.int_phi += T * self.phi_v
-        self.lam_v = float(self.J_phi[0] @ dq) + 2 * zeta * wn * self.phi_v + wn**2 * self.int_phi
+        v1, v2, v3 = dq.tolist()
+        self.lam_v = (
+            (j1 * v1 + j2 * v2 + j3 * v3) + 2 * zeta * wn * self.phi_v + wn**2 * self.int_phi
+        )
         return self.lam_v
 
     def update_force_integrals(self, lam_cmd) -> None:
@@ -379,17 +614,15 @@ class MasterSide:
         if not self.contact:
             return np.zeros(3)
         g = self.g
-        return -self.J_phi[0] * (g["k_pv"] * (self.lam_v - self.lam_s) + g["k_Fiv"] * self.dF_vs)
+        return -self.j * (g["k_pv"] * (self.lam_v - self.lam_s) + g["k_Fiv"] * self.dF_vs)
 
     def human_torque(self, q, dq, q_d, dq_d, lam_cmd) -> np.ndarray:
         """tau_h of the human model (4.8) with the [CORR] transpose (spec 7.17)."""
         g = self.g
-        _, Q = rank1_projections(self.J_phi[0])
-        tau = Q @ (g["k_vh"] * (dq - dq_d) + g["k_ph"] * (q - q_d) + g["k_ih"] * self.int_q)
+        w = g["k_vh"] * (dq - dq_d) + g["k_ph"] * (q - q_d) + g["k_ih"] * self.int_q
+        tau = tangent_part(self.j, w)
         if self.contact:
-            tau = tau + self.J_phi[0] * (
-                g["k_fh"] * (self.lam_v - lam_cmd) + g["k_Fih"] * self.dF_vd
-            )
+            tau = tau + self.j * (g["k_fh"] * (self.lam_v - lam_cmd) + g["k_Fih"] * self.dF_vd)
         return tau
 
     def lambda_star(self, lam_cmd) -> float:
@@ -403,19 +636,34 @@ class MasterSide:
         return num / (g["k_pv"] + g["k_fh"])
 
     def human_velocity(self, q, q_d, dq_d, lam_cmd) -> np.ndarray:
-        """Master joint velocity of the reduced closed loop (spec section 4 [REC])."""
+        """Master joint velocity of the reduced closed loop (spec section 4 [REC]), (3,)."""
+        return np.array(self.human_velocity_floats(q, q_d, dq_d, lam_cmd))
+
+    def human_velocity_floats(self, q, q_d, dq_d, lam_cmd) -> tuple:
+        """:meth:`human_velocity` as a tuple of three plain floats."""
         g, T, zeta, wn = self.g, self.dt, self.g["zeta"], self.g["omega_n"]
-        e = q - q_d
-        self.int_q = self.int_q + T * e
-        Jp, Q = rank1_projections(self.J_phi[0])
-        dq = Q @ (dq_d - (g["k_ph"] * e + g["k_ih"] * self.int_q) / g["k_vh"])
+        k_ph, k_ih, k_vh = g["k_ph"], g["k_ih"], g["k_vh"]
+        # in plain floats, component by component (a dozen 3-vector operations per sample)
+        q1, q2, q3 = q.tolist()
+        d1, d2, d3 = floats3(q_d)
+        e1, e2, e3 = q1 - d1, q2 - d2, q3 - d3
+        i1, i2, i3 = self.int_q.tolist()
+        i1, i2, i3 = i1 + T * e1, i2 + T * e2, i3 + T * e3
+        self.int_q = np.array([i1, i2, i3])
+        v1, v2, v3 = floats3(dq_d)
+        w1 = v1 - (k_ph * e1 + k_ih * i1) / k_vh
+        w2 = v2 - (k_ph * e2 + k_ih * i2) / k_vh
+        w3 = v3 - (k_ph * e3 + k_ih * i3) / k_vh
+        v_n = 0.0
         if self.contact:
             # lambda_v(t + T) = v_n (1 + 2 zeta w_n T + w_n^2 T^2) + w_n^2 int phi_v(t) = lambda*
             v_n = (self.lambda_star(lam_cmd) - wn**2 * self.int_phi) / (
                 1.0 + 2 * zeta * wn * T + (wn * T) ** 2
             )
-            dq = dq + Jp * v_n
-        return dq
+        # Q_v w + J_phiv^+ v_n = w + J_phiv^+ (v_n - J_phiv w) (2.19-2.21), one row J_phiv = j
+        j1, j2, j3 = self.jf
+        c = (v_n - (j1 * w1 + j2 * w2 + j3 * w3)) / (j1 * j1 + j2 * j2 + j3 * j3)
+        return w1 + j1 * c, w2 + j2 * c, w3 + j3 * c
 
 
 # ------------------------------------------------------------------ operator baseline
@@ -455,24 +703,22 @@ class HumanOperator(Policy):
     def act(self, obs):
         g, T = self.gains, self.dt
         f = obs["force_feedback"]
-        mag = float(np.linalg.norm(f))
+        mag = norm3(f)
         if mag > 0.05:
             self.normal = f / mag  # (4.5)
         q, dq = obs["q_m"], obs["dq_m"]
-        J_phi = (self.normal @ self.kin.jacobian(q))[None, :]
-        _, Q = rank1_projections(J_phi[0])
+        j = self.normal.dot(self.kin.jacobian(q))  # J_phiv (4.5), one row
         try:
-            q_d = self.kin.ik(obs["x_goal"])
-            dq_d = np.linalg.solve(self.kin.jacobian(q_d), obs["dx_goal"])
+            q_d, dq_d = ik_velocity(self.kin, obs["x_goal"], obs["dx_goal"])
         except (ValueError, np.linalg.LinAlgError):
             q_d, dq_d = q, np.zeros(3)
         e = q - q_d
         self.int_q = self.int_q + T * e
-        tau_h = Q @ (g["k_vh"] * (dq - dq_d) + g["k_ph"] * e + g["k_ih"] * self.int_q)
+        tau_h = tangent_part(j, g["k_vh"] * (dq - dq_d) + g["k_ph"] * e + g["k_ih"] * self.int_q)
         if mag > 0.05:
             dl = obs["lambda_v"][0] - obs["force_cmd"][0]  # (4.10)
             self.dF += T * dl
-            tau_h = tau_h + J_phi[0] * (g["k_fh"] * dl + g["k_Fih"] * self.dF)  # (4.8) [CORR]
+            tau_h = tau_h + j * (g["k_fh"] * dl + g["k_Fih"] * self.dF)  # (4.8) [CORR]
         return torque_to_action(-tau_h, self.limit)
 
 

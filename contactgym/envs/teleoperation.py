@@ -73,7 +73,7 @@ contact loss does not end the episode (it is counted).
 ``operator`` ("human"|"agent"), ``delay_ms`` (>= 0, multiple of 1 ms), ``packet_loss``
 ([0, 1)), ``duration`` (s), ``workspace_scale`` (> 0), ``master_gains``/``slave_gains``
 (overrides of ``SLAVE_GAINS`` and of ``MASTER_GAINS`` for ``"human"``, ``AGENT_MASTER_GAINS``
-for ``"agent"``: w_n = 2e4, k_pv = 0.01, k_Fiv = 1, see their comments), ``render_mode``,
+for ``"agent"``: w_n = 2e4, k_pv = 0.01, k_Fiv = 0.5, see their comments), ``render_mode``,
 ``physics``. Reset options:
 ``delay_ms``, ``packet_loss``, ``surface`` ({"kind": "sphere", "center", "radius"}),
 ``start_gap`` (m, start the slave that far above the sphere top; default 0).
@@ -96,28 +96,37 @@ error < 1.5 mm).
 ## Physics
 | setting | value |
 |---|---|
-| physics dt / control T | 1 ms / 1 ms (1 physics step per env step) |
+| physics dt / control T | 0.1 ms / 1 ms (10 physics steps per env step; spec 0: T/6...T/10) |
 | solver iterations | 10 |
 | contact | rigid (Bullet default ERP/CFM), slop 1e-5 m, restitution 0 |
 | friction | 0 (frictionless, as the thesis's simulations) |
 | gravity | (0, 0, -9.81) m/s^2 for both robots |
 | slave tip | 12 mm ball; the sphere body has radius R - 12 mm so phi(tip centre) = 0 at contact |
-| contact force | sum over ``getContactPoints`` (normal + friction), the force on the tip |
+| contact force | ``getContactPoints`` sum (normal + friction) on the tip, after the last substep |
 
-The master follows the reduced closed loop of the spec in ``"human"`` mode: the env applies
-the torque Y_m theta_m = H_m a + C_m dq + D_m dq + g_m (PyBullet's exact inverse dynamics of
-the master, the thesis's perfect-model assumption) with a = (dq_cmd - dq_m)/T, so the master's
-next velocity is the reduced ODE's. In ``"agent"`` mode the master gets the operator's torque
-plus (4.15) with the non-causal inertia term dropped (spec 7.19): C_m dq + D_m dq + g_m
-- J_phiv^T (k_pv dl_vs + k_Fiv dF_vs).
+Every law runs once per control period T = 1 ms with a zero-order hold: the slave law, the
+master law (4.15), the virtual surface and force (4.4)-(4.7), the human model, the channel and
+the workspace map; PyBullet integrates both robots on the 0.1 ms grid with the torques held.
+The master follows the reduced closed loop of the spec in ``"human"`` mode, evaluated once per
+T (the spec's ODE is written for the sampled master law; its normal rate is solved for
+lambda_v at t + T): the env applies the torque Y_m theta_m = H_m a + C_m dq + D_m dq + g_m
+(PyBullet's exact inverse dynamics of the master, the thesis's perfect-model assumption) with
+a = (dq_cmd - dq_m)/T, held over the 10 substeps, so the master's velocity at t + T is the
+reduced ODE's up to the change of H_m within one period. In ``"agent"`` mode the master gets
+the operator's torque plus (4.15) with the non-causal inertia term dropped (spec 7.19):
+C_m dq + D_m dq + g_m - J_phiv^T (k_pv dl_vs + k_Fiv dF_vs), held over the period.
 
 ## Version History
 * v0: initial release. Retuned (same id) when the A465 table gained the reflected motor inertia:
   start at the slop depth, normal-only pre-load, k_ps = 4000, k_is = 3000, agent-mode master gains.
+  Plant moved (same id) from 1 ms to 0.1 ms physics steps under the unchanged 1 ms control
+  period (issue 8 throughput: the env's per-step Python work over 10 physics steps); figures
+  re-measured.
 """
 
 from __future__ import annotations
 
+import math
 from collections import deque
 
 import numpy as np
@@ -129,10 +138,12 @@ from ..controllers.teleoperation import (
     SLAVE_GAINS,
     HumanIntent,
     MasterSide,
+    ScalarRRRModel,
     SlaveLaw,
+    norm3,
 )
 from ..metrics import contact_losses, tail
-from ..models.arms import AnthropomorphicModel, haptic_master_spec, spatial_a465_spec
+from ..models.arms import haptic_master_spec, spatial_a465_spec
 from ..models.constraints import Sphere, surface_from_dict
 from ..sim import ContactParameters, ContactSensor, PhysicsSettings, Robot, build_surface
 from .base import ContactEnv, torque_action_space, vector_box
@@ -143,6 +154,7 @@ MASTER_BASE = (0.0, 0.6, 0.0)
 MASTER_NEUTRAL_LOCAL = (0.13, 0.0, 0.12)  # master tip at the start, in its base frame
 FORCE_SCALE = 10.0  # k (5.19)
 TRANSIENT_S = 0.5  # length of the contact-establishment transient in the metrics (s)
+PLANT_SUBSTEPS = 10  # physics steps per 1 ms control period (spec section 0: plant on T/6...T/10)
 
 
 class Channel:
@@ -164,10 +176,15 @@ class Channel:
         self.sent = self.dropped = 0
 
     def transmit(self, sample):
-        lost = self.loss > 0.0 and self.rng.random() < self.loss
         self.sent += 1
-        self.dropped += int(lost)
-        self.queue.append(None if lost else np.array(sample, float, copy=True))
+        if self.delay_steps == 0 and self.loss == 0.0:  # an ideal channel: no queue, no draw
+            self.held = np.array(sample, float)
+            return self.held.copy()
+        if self.loss > 0.0 and self.rng.random() < self.loss:
+            self.dropped += 1
+            self.queue.append(None)
+        else:
+            self.queue.append(np.array(sample, float))  # a copy: the sender may reuse its array
         out = self.queue.popleft()
         if out is not None:
             self.held = out
@@ -195,14 +212,16 @@ class EpisodeBuffer:
 
     def __init__(self, fields: dict, rows: int):
         self.fields = dict(fields)
-        self.data = {k: np.empty((max(1, rows), *shape)) for k, shape in self.fields.items()}
+        self.capacity = max(1, rows)
+        self.data = {k: np.empty((self.capacity, *shape)) for k, shape in self.fields.items()}
         self.n = 0
 
     def row(self) -> int:
         """Index of the next row (grown as needed); the caller fills ``data[k][i]``."""
         i = self.n
-        if i == len(self.data["t"]):
+        if i == self.capacity:
             self.data = {k: np.concatenate([v, np.empty_like(v)]) for k, v in self.data.items()}
+            self.capacity *= 2
         self.n = i + 1
         return i
 
@@ -230,7 +249,9 @@ def _check_channel(delay_ms, packet_loss, dt):
 class TeleoperationEnv(ContactEnv):
     __doc__ = __doc__
 
-    physics = PhysicsSettings(dt=1e-3, steps_per_control=1, solver_iterations=10)
+    physics = PhysicsSettings(
+        dt=1e-3 / PLANT_SUBSTEPS, steps_per_control=PLANT_SUBSTEPS, solver_iterations=10
+    )
     baselines = {
         "paper": "contactgym.controllers.teleoperation:make_paper",
         "paper_low_kvs": "contactgym.controllers.teleoperation:make_paper_low_kvs",
@@ -268,8 +289,8 @@ class TeleoperationEnv(ContactEnv):
         self.master_gains = self._merge(master_defaults, master_gains, "master_gains")
         self.slave_gains = self._merge(SLAVE_GAINS, slave_gains, "slave_gains")
 
-        self.slave_model = AnthropomorphicModel(spatial_a465_spec(), base_xyz=SLAVE_BASE)
-        self.master_model = AnthropomorphicModel(haptic_master_spec(), base_xyz=MASTER_BASE)
+        self.slave_model = ScalarRRRModel(spatial_a465_spec(), base_xyz=SLAVE_BASE)
+        self.master_model = ScalarRRRModel(haptic_master_spec(), base_xyz=MASTER_BASE)
         self.kin_s = self.slave_model
         self.kin_m = self.master_model
         self.tip_radius = float(self.slave_model.spec.extra["tip_radius"])
@@ -315,6 +336,8 @@ class TeleoperationEnv(ContactEnv):
         self.surface = surface
         self.start_point = surface.center + np.array([0.0, 0.0, surface.radius + float(gap)])
         self.map = WorkspaceMap(self.master_neutral, self.start_point, self.workspace_scale)
+        self._map_floats = (tuple(self.start_point.tolist()), tuple(self.master_neutral.tolist()))
+        self._map_floats += (self.workspace_scale,)
 
         w = self.world
         # the tip rests at Bullet's slop depth, where a rigid contact is at equilibrium
@@ -345,33 +368,41 @@ class TeleoperationEnv(ContactEnv):
             )
         self._master_tau = np.zeros(3)
         self._zeros3 = np.zeros(3)
+        self._sphere = (surface.center, surface.radius)
+        self._sphere_c = tuple(surface.center.tolist())
+        self._human = self.operator == "human"
         rows = int(np.ceil(self.duration / T - 1e-9)) + 1
         self._log = EpisodeBuffer(self._log_fields, rows)
         self.episode_log = {}
 
-    #: per-sample log fields and shapes (q_target and x_m_mapped are derived at episode end)
+    #: per-sample log fields and shapes (the scalars share one row write, split at episode end
+    #: into ``_log_scalars``); x_m_mapped, x_goal_mapped, virtual_point, virtual_err and
+    #: q_target are derived at episode end
+    _log_scalars = (
+        "t",
+        "lambda_s",
+        "force_ref",
+        "force_cmd",
+        "lambda_v",
+        "in_contact",
+        "master_contact",
+    )
     _log_fields = {
-        "t": (),
+        "scalars": (len(_log_scalars),),
         "q_s": (3,),
         "x_s": (3,),
         "x_ref": (3,),
         "x_target": (3,),
         "x_m": (3,),
-        "x_goal_mapped": (3,),
-        "lambda_s": (),
-        "force_ref": (),
-        "force_cmd": (),
-        "lambda_v": (),
-        "virtual_point": (3,),
-        "virtual_err": (),
-        "in_contact": (),
-        "master_contact": (),
+        "x_goal_m": (3,),
+        "virtual_point_m": (3,),
     }
 
     # -------------------------------------------------------------------- one sample
     def _observe(self):
         """Read both robots, run the master side and the channel (once per sample)."""
         T, t = self.settings.control_dt, self.world.time
+        human = self._human
         q_s, dq_s = self.slave.state()
         reading = self.sensor.read()
         self._reading = reading
@@ -384,33 +415,44 @@ class TeleoperationEnv(ContactEnv):
         lam_cmd = FORCE_SCALE * HumanIntent.force(t)  # k lambda_ds (5.19)
         ms.update_force_integrals(lam_cmd)
         est = ms.estimator
-        x_goal, dx_goal = self.intent.point(t, est.delayed_point, est.normal)
-        if self.operator == "human":
-            q_d = self.master_model.ik(x_goal)
-            dq_d = np.linalg.solve(self.kin_m.jacobian(q_d), dx_goal)
-            dq_cmd = ms.human_velocity(q_m, q_d, dq_d, lam_cmd)
+        goal = self.intent.point_floats(t, est.delayed_point, est.normal)
+        x_goal, dx_goal = goal[:3], goal[3:]  # plain floats
+        if human:
+            qd = self.kin_m.ik_velocity_floats(x_goal, dx_goal)
+            w1, w2, w3 = ms.human_velocity_floats(q_m, qd[:3], qd[3:], lam_cmd)
+            v1, v2, v3 = dq_m.tolist()
             # Y_m theta_m with the acceleration that gives the reduced ODE's next velocity
-            self._master_tau = self.master.inverse_dynamics(q_m, dq_m, (dq_cmd - dq_m) / T)
+            accel = ((w1 - v1) / T, (w2 - v2) / T, (w3 - v3) / T)
+            self._master_tau = self.master.inverse_dynamics(q_m, dq_m, accel)
         else:
             comp = self.master.inverse_dynamics(q_m, dq_m, self._zeros3)
             self._master_tau = comp + ms.feedback_torque()  # (4.15), inertia term dropped
 
         # master -> slave: the mapped position reference and k lambda_ds
-        x_m = ms.x  # the master's FK and Jacobian at q_m, computed in sense()
-        x_ref = self.map.to_slave(x_m)
-        dx_ref = self.workspace_scale * (ms.J @ dq_m)
+        # WorkspaceMap.to_slave and its velocity, in plain floats from the master's FK and
+        # Jacobian computed in sense()
+        x_m = ms.x
+        m1, m2, m3 = ms.xf
+        a, b, c, d, e, f, g, h, k = ms.Jf
+        v1, v2, v3 = dq_m.tolist()
+        (s1, s2, s3), (c1, c2, c3), sc = self._map_floats
+        x_ref = (s1 + sc * (m1 - c1), s2 + sc * (m2 - c2), s3 + sc * (m3 - c3))
+        dx_ref = (
+            sc * (a * v1 + b * v2 + c * v3),
+            sc * (d * v1 + e * v2 + f * v3),
+            sc * (g * v1 + h * v2 + k * v3),
+        )
         try:
-            q_ref = self.slave_model.ik(x_ref)
-            dq_ref = np.linalg.solve(self.kin_s.jacobian(q_ref), dx_ref)
+            ref = self.kin_s.ik_velocity_floats(x_ref, dx_ref)
         except (ValueError, np.linalg.LinAlgError):
-            q_ref, dq_ref = self.ch_ms.held[6:9], np.zeros(3)  # out of reach: hold
-        packet = self.ch_ms.transmit(np.concatenate([x_ref, dx_ref, q_ref, dq_ref, [lam_cmd]]))
+            ref = (*self.ch_ms.held[6:9].tolist(), 0.0, 0.0, 0.0)  # out of reach: hold
+        packet = self.ch_ms.transmit((*x_ref, *dx_ref, *ref, lam_cmd))
         self._recv = packet
         self._sample = (t, q_s, x_m, x_goal, lam_cmd, ms.lam_v, est.delayed_point, ms.contact)
         slave_obs = {
             "q": q_s,
             "dq": dq_s,
-            "force": reading.force.copy(),
+            "force": reading.force,  # a fresh array each sample (the channel holds its own copy)
             "x_ref": packet[0:3],
             "dx_ref": packet[3:6],
             "q_ref": packet[6:9],
@@ -418,15 +460,15 @@ class TeleoperationEnv(ContactEnv):
             "force_ref": packet[12:13],
             "time": np.array([t]),
         }
-        if self.operator == "human":
+        if human:
             return slave_obs
         self._slave_obs = slave_obs
         return {
             "q_m": q_m,
             "dq_m": dq_m,
             "x_m": x_m,
-            "x_goal": x_goal,
-            "dx_goal": dx_goal,
+            "x_goal": np.array(x_goal),
+            "dx_goal": np.array(dx_goal),
             "force_feedback": f_recv,
             "lambda_v": np.array([ms.lam_v]),
             "force_cmd": np.array([lam_cmd]),
@@ -434,7 +476,7 @@ class TeleoperationEnv(ContactEnv):
         }
 
     def _apply_action(self, a):
-        if self.operator == "human":
+        if self._human:
             self.slave.set_torques(a * self.slave_model.torque_limit)
             self.master.set_torques(self._master_tau)
             return
@@ -449,38 +491,40 @@ class TeleoperationEnv(ContactEnv):
     # ------------------------------------------------------------------ task quantities
     def _after_step(self, obs):
         t, q_s, x_m, x_goal_m, lam_cmd, lam_v, delayed, master_contact = self._sample
-        r, surface = self._reading, self.surface
+        r = self._reading
+        center, radius = self._sphere
         x_s = self.kin_s.fk(q_s)
-        x_ref = self._recv[0:3]
-        force_ref = self._recv[12]
-        # the slave's reference projected on the true sphere, and the intended one
-        x_target = surface.project(x_ref)
-        x_goal = surface.project(self.map.to_slave(x_goal_m))
-        vp = self.map.to_slave(delayed)
+        recv = self._recv
+        x_ref = recv[0:3]
+        r1, r2, r3 = x_ref.tolist()
+        force_ref = float(recv[12])
+        # the slave's reference projected on the true sphere (Sphere.project in plain floats)
+        h1, h2, h3 = self._sphere_c
+        d1, d2, d3 = r1 - h1, r2 - h2, r3 - h3
+        k = radius / math.sqrt(d1 * d1 + d2 * d2 + d3 * d3)
+        t1, t2, t3 = h1 + k * d1, h2 + k * d2, h3 + k * d3
+        s1, s2, s3 = x_s.tolist()
         lam_s = r.normal_force
         log = self._log
         i = log.row()
         d = log.data
-        d["t"][i] = t
+        d["scalars"][i] = (t, lam_s, force_ref, lam_cmd, lam_v, r.in_contact, master_contact)
         d["q_s"][i] = q_s
         d["x_s"][i] = x_s
         d["x_ref"][i] = x_ref
-        d["x_target"][i] = x_target
+        d["x_target"][i] = (t1, t2, t3)
         d["x_m"][i] = x_m
-        d["x_goal_mapped"][i] = x_goal
-        d["lambda_s"][i] = lam_s
-        d["force_ref"][i] = force_ref
-        d["force_cmd"][i] = lam_cmd
-        d["lambda_v"][i] = lam_v
-        d["virtual_point"][i] = vp
-        d["virtual_err"][i] = abs(np.linalg.norm(vp - surface.center) - surface.radius)
-        d["in_contact"][i] = r.in_contact
-        d["master_contact"][i] = master_contact
-        self._last_errors = (np.linalg.norm(x_s - x_target), abs(lam_s - force_ref))
-        self._goal_error = (np.linalg.norm(x_s - x_goal), abs(lam_s - lam_cmd))
+        d["x_goal_m"][i] = x_goal_m
+        d["virtual_point_m"][i] = delayed
+        self._last_errors = (math.hypot(s1 - t1, s2 - t2, s3 - t3), abs(lam_s - force_ref))
+        if not self._human:
+            # the intended path, mapped and projected on the true sphere (the agent's reward)
+            d_goal = self.map.to_slave(x_goal_m) - center
+            x_goal = center + radius * d_goal / norm3(d_goal)
+            self._goal_error = (norm3(x_s - np.array(x_goal)), abs(lam_s - lam_cmd))
 
     def _reward(self, obs):
-        ex, ef = self._last_errors if self.operator == "human" else self._goal_error
+        ex, ef = self._last_errors if self._human else self._goal_error
         return -ex / 0.005 - ef / 10.0
 
     def _task_done(self):
@@ -498,7 +542,17 @@ class TeleoperationEnv(ContactEnv):
 
     def _episode_log(self):
         log = self._log.arrays()
-        log["x_m_mapped"] = self.map.to_slave(log["x_m"])
+        scalars = log.pop("scalars")
+        for k, name in enumerate(self._log_scalars):
+            log[name] = scalars[:, k].copy()
+        to_slave = self.map.to_slave
+        center, radius = self._sphere
+        log["x_m_mapped"] = to_slave(log["x_m"])
+        d_goal = to_slave(log.pop("x_goal_m")) - center
+        log["x_goal_mapped"] = center + radius * d_goal / np.linalg.norm(d_goal, axis=1)[:, None]
+        vp = to_slave(log.pop("virtual_point_m"))
+        log["virtual_point"] = vp
+        log["virtual_err"] = np.abs(np.linalg.norm(vp - center, axis=1) - radius)
         q_target = np.full_like(log["x_target"], np.nan)
         ik = self.slave_model.ik
         for i, x in enumerate(log["x_target"]):
