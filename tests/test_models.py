@@ -7,6 +7,7 @@ import pytest
 from contactgym.models import arms
 from contactgym.models import chain as chain_mod
 from contactgym.models.arms import ROBOTS, PlanarA465Model, motor_terms
+from contactgym.models.small import cramer3, solve3
 from contactgym.models.urdf import assets_dir, chain_to_urdf
 from contactgym.sim import PhysicsSettings, Robot, World
 
@@ -176,6 +177,41 @@ def test_anthropomorphic_closed_forms_match_the_table_model_on_a_moved_base(name
         np.testing.assert_allclose(model.jacobian(q), table.jacobian(q), atol=1e-12)
         np.testing.assert_allclose(model.jacobian_dot(q, u), table.jacobian_dot(q, u), atol=1e-12)
         np.testing.assert_allclose(model.fk(model.ik(model.fk(q))), model.fk(q), atol=1e-9)
+
+
+@pytest.mark.parametrize(
+    "spec, base, yaw",
+    [
+        (arms.spatial_a465_spec, (0.0, 0.0, 0.0), 0.0),
+        (arms.haptic_master_spec, (0.1, 0.6, 0.2), 0.7),
+    ],
+)
+def test_anthropomorphic_ik_velocity_and_the_3x3_solves(spec, base, yaw, rng):
+    """The fused IK + J^-1 dx on floats, solve3 and cramer3 against np.linalg.solve; out of reach
+    and singular inputs raise."""
+    model = arms.AnthropomorphicModel(spec(), base_xyz=base, base_yaw=yaw)
+    for _ in range(200):
+        q = rng.uniform(-2.0, 2.0, 3)
+        q[2] = -abs(q[2]) - 0.2  # elbow up, away from the stretched-arm singularity
+        dx = rng.normal(size=3)
+        x = model.fk(q)
+        q_ik, dq = model.ik_velocity(x, dx)
+        np.testing.assert_allclose(model.fk(q_ik), x, atol=1e-12)
+        np.testing.assert_array_equal(q_ik, model.ik(x))
+        J = model.jacobian(q_ik)
+        np.testing.assert_allclose(dq, np.linalg.solve(J, dx), rtol=1e-10, atol=1e-12)
+        np.testing.assert_allclose(solve3(J, dx), np.linalg.solve(J, dx), rtol=1e-10, atol=1e-12)
+        np.testing.assert_allclose(
+            cramer3(J.ravel().tolist(), dx.tolist()), np.linalg.solve(J, dx), rtol=1e-10, atol=1e-12
+        )
+    with pytest.raises(ValueError, match="out of reach"):
+        model.ik(np.array([5.0, 0.0, 0.0]))
+    for solve in (
+        lambda: solve3(np.ones((3, 3)), np.ones(3)),
+        lambda: cramer3([1.0] * 9, [1.0] * 3),
+    ):
+        with pytest.raises(np.linalg.LinAlgError):
+            solve()
 
 
 def test_shipped_urdfs_are_generated_from_the_tables():

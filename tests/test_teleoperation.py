@@ -13,11 +13,8 @@ from contactgym.controllers.teleoperation import (
     MASTER_GAINS,
     SLAVE_GAINS,
     MasterSide,
-    ScalarRRRModel,
-    solve3,
 )
 from contactgym.envs.teleoperation import Channel, TeleoperationEnv, evaluation_cases
-from contactgym.models.arms import AnthropomorphicModel, haptic_master_spec, spatial_a465_spec
 
 ENV_ID = "contactgym/Teleoperation-v0"
 
@@ -121,36 +118,6 @@ def test_baselines_refuse_the_other_mode():
 
 
 # ------------------------------------------------------------------------ kinematics
-@pytest.mark.parametrize(
-    "spec, base, yaw",
-    [(spatial_a465_spec, (0.0, 0.0, 0.0), 0.0), (haptic_master_spec, (0.1, 0.6, 0.2), 0.7)],
-)
-def test_scalar_model_equals_the_models_layer(spec, base, yaw):
-    """The env's scalar-math RRR model and solve3 give the models layer's values (to rounding)."""
-    ref = AnthropomorphicModel(spec(), base_xyz=base, base_yaw=yaw)
-    fast = ScalarRRRModel(spec(), base_xyz=base, base_yaw=yaw)
-    rng = np.random.default_rng(0)
-    for _ in range(200):
-        q = rng.uniform(-2.0, 2.0, 3)
-        q[2] = -abs(q[2]) - 0.2  # elbow up, away from the stretched-arm singularity
-        dx, u = rng.normal(size=3), rng.normal(size=3)
-        np.testing.assert_allclose(fast.fk(q), ref.fk(q), rtol=0, atol=1e-15)
-        np.testing.assert_allclose(fast.jacobian(q), ref.jacobian(q), rtol=0, atol=1e-15)
-        np.testing.assert_allclose(fast.jacobian_dot(q, u), ref.jacobian_dot(q, u), atol=1e-15)
-        x = ref.fk(q)
-        np.testing.assert_allclose(fast.ik(x), ref.ik(x), rtol=0, atol=1e-13)
-        q_ik, dq = fast.ik_velocity(x, dx)
-        dq_ref = np.linalg.solve(ref.jacobian(ref.ik(x)), dx)
-        np.testing.assert_allclose(q_ik, ref.ik(x), rtol=0, atol=1e-13)
-        np.testing.assert_allclose(dq, dq_ref, rtol=1e-10, atol=1e-12)
-        J = ref.jacobian(q)
-        np.testing.assert_allclose(solve3(J, dx), np.linalg.solve(J, dx), rtol=1e-10, atol=1e-12)
-    with pytest.raises(ValueError):
-        fast.ik(np.array([5.0, 0.0, 0.0]))
-    with pytest.raises(np.linalg.LinAlgError):
-        solve3(np.ones((3, 3)), np.ones(3))
-
-
 def test_mapping_round_trip():
     """Slave FK of the mapped IK equals the master's mapped point (thesis 4.5)."""
     env = TeleoperationEnv(duration=0.01)

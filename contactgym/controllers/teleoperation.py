@@ -23,7 +23,7 @@ import math
 
 import numpy as np
 
-from ..models.arms import AnthropomorphicModel
+from ..models.small import floats3, solve3
 from .base import Policy, torque_to_action
 from .free_motion import FreeMotionLaw
 from .local_surface import LocalSurfaceEstimator
@@ -31,42 +31,14 @@ from .local_surface import LocalSurfaceEstimator
 # ------------------------------------------------------------------------ hot-path math
 
 
-def _cramer3(A9, b3):
-    """A^-1 b by Cramer's rule, A as 9 floats row by row, b as 3 floats; a tuple of 3 floats."""
-    a, b_, c, d, e, f, g, h, i = A9
-    u, v, w = b3
-    m1, m2, m3 = e * i - f * h, f * g - d * i, d * h - e * g  # cofactors of row 0
-    det = a * m1 + b_ * m2 + c * m3
-    if det == 0.0:
-        raise np.linalg.LinAlgError("Singular matrix")
-    r = 1.0 / det
-    return (
-        (u * m1 + v * (c * h - b_ * i) + w * (b_ * f - c * e)) * r,
-        (u * m2 + v * (a * i - c * g) + w * (c * d - a * f)) * r,
-        (u * m3 + v * (b_ * g - a * h) + w * (a * e - b_ * d)) * r,
-    )
-
-
-def solve3(A, b) -> np.ndarray:
-    """x = A^-1 b for a 3x3 A by Cramer's rule in plain floats (~2 us; np.linalg.solve costs
-    ~20 us on a 3x3). Raises LinAlgError where A is exactly singular, as np.linalg.solve does;
-    the values agree with it to rounding (a few ulp on the well-conditioned Jacobians here)."""
-    return np.array(_cramer3(A.ravel().tolist(), b.tolist()))
-
-
 def ik_velocity(kin, x, dx):
-    """(q, dq) = (IK(x), J(q)^-1 dx): the model's fused :meth:`ScalarRRRModel.ik_velocity` where
-    it has one, else ``kin.ik`` and :func:`solve3`."""
+    """(q, dq) = (IK(x), J(q)^-1 dx): the model's fused ``ik_velocity`` where it has one
+    (:class:`AnthropomorphicModel`), else ``kin.ik`` and :func:`solve3`."""
     fused = getattr(kin, "ik_velocity", None)
     if fused is not None:
         return fused(x, dx)
     q = kin.ik(x)
     return q, solve3(kin.jacobian(q), dx)
-
-
-def floats3(v) -> tuple:
-    """A 3-vector (array, list or tuple) as a sequence of plain floats (a tuple stays as is)."""
-    return v if type(v) is tuple else np.asarray(v, float).tolist()
 
 
 def norm3(v) -> float:
@@ -95,116 +67,6 @@ class SurfaceEstimate(LocalSurfaceEstimator):
             self.normal = force / mag  # (3.5)
         self._points.append(x.copy())
         return self.normal, self.in_contact
-
-
-class ScalarRRRModel(AnthropomorphicModel):
-    """:class:`AnthropomorphicModel` with fk, jacobian and ik in scalar ``math``: the same formulas
-    (results equal to the last ulp or two: libm's atan2/hypot against numpy's), ~2 us a call
-    instead of 9-15 us. Complex input (``jacobian_dot``'s complex step) goes to the parent."""
-
-    def __init__(self, spec, base_xyz=(0, 0, 0), base_yaw=0.0):
-        super().__init__(spec, base_xyz=base_xyz, base_yaw=base_yaw)
-        self._base = tuple(float(v) for v in self.base_xyz)
-        self._cs = (math.cos(self.base_yaw), math.sin(self.base_yaw))
-
-    def fk(self, q):
-        """Tip position in the world (see :meth:`AnthropomorphicModel.fk`)."""
-        try:
-            return self._fk_jacobian(q, False)
-        except (AttributeError, TypeError):  # not a real ndarray (a list, complex values)
-            return super().fk(q)
-
-    tip_position = fk
-
-    def jacobian(self, q):
-        """d fk / dq in the world frame, (3, 3) (see :meth:`AnthropomorphicModel.jacobian`)."""
-        try:
-            return self._fk_jacobian(q, True)[1]
-        except (AttributeError, TypeError):
-            return super().jacobian(q)
-
-    def fk_jacobian(self, q):
-        """(fk(q), jacobian(q)) from one set of sines and cosines."""
-        try:
-            return self._fk_jacobian(q, True)
-        except (AttributeError, TypeError):
-            return super().fk(q), super().jacobian(q)
-
-    def _fk_jacobian(self, q, with_jacobian):
-        if not with_jacobian:
-            return np.array(self.fk_floats(*q.tolist()))
-        f = self.fk_jacobian_floats(*q.tolist())
-        return np.array(f[:3]), np.array((f[3:6], f[6:9], f[9:12]))
-
-    def fk_floats(self, q1, q2, q3):
-        """fk as 3 plain floats (the same operations as :meth:`fk_jacobian_floats`)."""
-        a2, a3 = self.a2, self.a3
-        r = a2 * math.cos(q2) + a3 * math.cos(q2 + q3)
-        px, py = r * math.cos(q1), r * math.sin(q1)
-        (bx, by, bz), (c, s) = self._base, self._cs
-        z = self.d1 + a2 * math.sin(q2) + a3 * math.sin(q2 + q3)
-        return bx + (c * px - s * py), by + (s * px + c * py), bz + z
-
-    def fk_jacobian_floats(self, q1, q2, q3):
-        """fk (3 floats) and the Jacobian row by row (9 floats), one tuple of 12 plain floats."""
-        c1, s1 = math.cos(q1), math.sin(q1)
-        c2, s2 = math.cos(q2), math.sin(q2)
-        c23, s23 = math.cos(q2 + q3), math.sin(q2 + q3)
-        a2, a3 = self.a2, self.a3
-        r = a2 * c2 + a3 * c23
-        px, py = r * c1, r * s1
-        (bx, by, bz), (c, s) = self._base, self._cs
-        dr2, dr3 = -a2 * s2 - a3 * s23, -a3 * s23
-        # rows (x, y) of the arm-frame Jacobian, rotated by the base yaw; row z is unrotated
-        x0, x1, x2 = -r * s1, dr2 * c1, dr3 * c1
-        y0, y1, y2 = r * c1, dr2 * s1, dr3 * s1
-        return (
-            bx + (c * px - s * py),
-            by + (s * px + c * py),
-            bz + (self.d1 + a2 * s2 + a3 * s23),
-            c * x0 - s * y0,
-            c * x1 - s * y1,
-            c * x2 - s * y2,
-            s * x0 + c * y0,
-            s * x1 + c * y1,
-            s * x2 + c * y2,
-            0.0,
-            r,
-            a3 * c23,
-        )
-
-    def ik(self, x, elbow_up: bool = True):
-        """Tip position (world) -> q, elbow up (see :meth:`AnthropomorphicModel.ik`)."""
-        return np.array(self._ik(floats3(x), elbow_up))
-
-    def ik_velocity(self, x, dx):
-        """(q, dq) = (ik(x), jacobian(q)^-1 dx) in one pass of floats (elbow up); ValueError out of
-        reach, LinAlgError where the Jacobian is exactly singular (as :func:`solve3`)."""
-        f = self.ik_velocity_floats(floats3(x), floats3(dx))
-        return np.array(f[:3]), np.array(f[3:])
-
-    def ik_velocity_floats(self, x, dx):
-        """:meth:`ik_velocity` on 3-tuples of floats; returns (q1, q2, q3, dq1, dq2, dq3)."""
-        q = self._ik(x, True)
-        return q + _cramer3(self.fk_jacobian_floats(*q)[3:], dx)
-
-    def _ik(self, x, elbow_up):
-        (bx, by, bz), (c, s) = self._base, self._cs
-        x0, x1, x2 = floats3(x)
-        dx, dy = x0 - bx, x1 - by
-        px, py, pz = c * dx + s * dy, c * dy - s * dx, x2 - bz
-        a2, a3 = self.a2, self.a3
-        q1 = math.atan2(py, px)
-        r = math.hypot(px, py)
-        z = pz - self.d1
-        c3 = (r * r + z * z - a2 * a2 - a3 * a3) / (2 * a2 * a3)
-        if abs(c3) > 1.0:
-            raise ValueError(f"point {tuple(np.round(x, 4))} is out of reach of {self.spec.name}")
-        s3 = math.sqrt(1.0 - c3 * c3)
-        if elbow_up:
-            s3 = -s3
-        q2 = math.atan2(z, r) - math.atan2(a3 * s3, a2 + a3 * c3)
-        return q1, q2, math.atan2(s3, c3)
 
 
 # ----------------------------------------------------------------------------- slave

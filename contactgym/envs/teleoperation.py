@@ -138,12 +138,11 @@ from ..controllers.teleoperation import (
     SLAVE_GAINS,
     HumanIntent,
     MasterSide,
-    ScalarRRRModel,
     SlaveLaw,
     norm3,
 )
 from ..metrics import contact_losses, tail
-from ..models.arms import haptic_master_spec, spatial_a465_spec
+from ..models.arms import AnthropomorphicModel, haptic_master_spec, spatial_a465_spec
 from ..models.constraints import Sphere, surface_from_dict
 from ..sim import ContactParameters, ContactSensor, PhysicsSettings, Robot, build_surface
 from .base import ContactEnv, torque_action_space, vector_box
@@ -289,8 +288,8 @@ class TeleoperationEnv(ContactEnv):
         self.master_gains = self._merge(master_defaults, master_gains, "master_gains")
         self.slave_gains = self._merge(SLAVE_GAINS, slave_gains, "slave_gains")
 
-        self.slave_model = ScalarRRRModel(spatial_a465_spec(), base_xyz=SLAVE_BASE)
-        self.master_model = ScalarRRRModel(haptic_master_spec(), base_xyz=MASTER_BASE)
+        self.slave_model = AnthropomorphicModel(spatial_a465_spec(), base_xyz=SLAVE_BASE)
+        self.master_model = AnthropomorphicModel(haptic_master_spec(), base_xyz=MASTER_BASE)
         self.kin_s = self.slave_model
         self.kin_m = self.master_model
         self.tip_radius = float(self.slave_model.spec.extra["tip_radius"])

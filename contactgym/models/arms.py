@@ -23,6 +23,7 @@ import math
 import numpy as np
 
 from .chain import ChainModel, ChainSpec, LinkSpec
+from .small import cramer3, floats3
 
 G0 = 9.81
 
@@ -596,92 +597,142 @@ def motor_terms():
 
 class AnthropomorphicModel(ArmModel):
     """An RRR arm from :func:`_anthropomorphic_spec` with closed-form kinematics and IK (elbow
-    up), on plain floats (the tests check them against the table model and PyBullet)."""
+    up) on plain floats (the tests check them against the table model and PyBullet).
+
+    The ``*_floats`` methods take and return plain floats for hot paths that stay in floats;
+    the others take and return arrays. The base turns about z only (``base_yaw``).
+    """
 
     def __init__(self, spec: ChainSpec, base_xyz=(0, 0, 0), base_yaw=0.0):
         super().__init__(spec, task="position", base_xyz=base_xyz, base_yaw=base_yaw)
         self.d1, self.a2, self.a3 = (float(spec.extra[k]) for k in ("d1", "a2", "a3"))
-        self._R = self.base_R.ravel().tolist()
-        self._b = self.base_xyz.tolist()
+        self._base = tuple(self.base_xyz.tolist())
+        self._cs = (math.cos(self.base_yaw), math.sin(self.base_yaw))
 
-    def _rotate(self, x, y, z):
-        """R_base (x, y, z) as three floats."""
-        R = self._R
-        return (
-            R[0] * x + R[1] * y + R[2] * z,
-            R[3] * x + R[4] * y + R[5] * z,
-            R[6] * x + R[7] * y + R[8] * z,
-        )
+    # ---------------------------------------------------------------- float forms
+    def fk_floats(self, q1, q2, q3):
+        """Tip position in the world as 3 floats: r = a2 c2 + a3 c23, z = d1 + a2 s2 + a3 s23,
+        p = base + R_z(yaw) (r c1, r s1, z) (joint 1 about +z, joints 2-3 about -y)."""
+        a2, a3 = self.a2, self.a3
+        r = a2 * math.cos(q2) + a3 * math.cos(q2 + q3)
+        px, py = r * math.cos(q1), r * math.sin(q1)
+        (bx, by, bz), (c, s) = self._base, self._cs
+        z = self.d1 + a2 * math.sin(q2) + a3 * math.sin(q2 + q3)
+        return bx + (c * px - s * py), by + (s * px + c * py), bz + z
 
-    def _rotate_columns(self, J):
-        """R_base J for a (3, 3) nested list J, as an array."""
-        cols = [self._rotate(J[0][j], J[1][j], J[2][j]) for j in range(3)]
-        return np.array([[cols[0][i], cols[1][i], cols[2][i]] for i in range(3)])
-
-    def fk(self, q):
-        """Tip position in the world: r = a2 c2 + a3 c23, z = d1 + a2 s2 + a3 s23,
-        p = base + R_base (r c1, r s1, z) (joint 1 about +z, joints 2-3 about -y)."""
-        q1, q2, q3 = _floats3(q)
-        q23 = q2 + q3
-        r = self.a2 * math.cos(q2) + self.a3 * math.cos(q23)
-        z = self.d1 + self.a2 * math.sin(q2) + self.a3 * math.sin(q23)
-        x, y, z = self._rotate(r * math.cos(q1), r * math.sin(q1), z)
-        b = self._b
-        return np.array([b[0] + x, b[1] + y, b[2] + z])
-
-    tip_position = fk
-
-    def _terms(self, q):
-        q1, q2, q3 = _floats3(q)
+    def fk_jacobian_floats(self, q1, q2, q3):
+        """fk (3 floats) and the Jacobian row by row (9 floats): one tuple of 12 floats, from
+        one set of sines and cosines (the same operations as :meth:`fk_floats`)."""
         c1, s1 = math.cos(q1), math.sin(q1)
         c2, s2 = math.cos(q2), math.sin(q2)
         c23, s23 = math.cos(q2 + q3), math.sin(q2 + q3)
-        r = self.a2 * c2 + self.a3 * c23
-        dr2, dr3 = -self.a2 * s2 - self.a3 * s23, -self.a3 * s23  # dr/dq2, dr/dq3
-        return c1, s1, c2, s2, c23, s23, r, dr2, dr3
+        a2, a3 = self.a2, self.a3
+        r = a2 * c2 + a3 * c23
+        px, py = r * c1, r * s1
+        (bx, by, bz), (c, s) = self._base, self._cs
+        dr2, dr3 = -a2 * s2 - a3 * s23, -a3 * s23  # dr/dq2, dr/dq3
+        # rows (x, y) of the arm-frame Jacobian, turned by the base yaw; row z is unturned
+        x0, x1, x2 = -r * s1, dr2 * c1, dr3 * c1
+        y0, y1, y2 = r * c1, dr2 * s1, dr3 * s1
+        return (
+            bx + (c * px - s * py),
+            by + (s * px + c * py),
+            bz + (self.d1 + a2 * s2 + a3 * s23),
+            c * x0 - s * y0,
+            c * x1 - s * y1,
+            c * x2 - s * y2,
+            s * x0 + c * y0,
+            s * x1 + c * y1,
+            s * x2 + c * y2,
+            0.0,
+            r,
+            a3 * c23,
+        )
+
+    def ik_floats(self, x, elbow_up: bool = True):
+        """Tip position (world, 3 floats) -> (q1, q2, q3); elbow up has q3 < 0 (-y joint axes).
+        ValueError out of reach."""
+        (bx, by, bz), (c, s) = self._base, self._cs
+        x0, x1, x2 = floats3(x)
+        dx, dy = x0 - bx, x1 - by
+        px, py, pz = c * dx + s * dy, c * dy - s * dx, x2 - bz
+        a2, a3 = self.a2, self.a3
+        q1 = math.atan2(py, px)
+        r = math.hypot(px, py)
+        z = pz - self.d1
+        c3 = (r * r + z * z - a2 * a2 - a3 * a3) / (2 * a2 * a3)
+        if abs(c3) > 1.0:
+            raise ValueError(f"point {tuple(np.round(x, 4))} is out of reach of {self.spec.name}")
+        s3 = math.sqrt(1.0 - c3 * c3)
+        if elbow_up:
+            s3 = -s3
+        q2 = math.atan2(z, r) - math.atan2(a3 * s3, a2 + a3 * c3)
+        return q1, q2, math.atan2(s3, c3)
+
+    def ik_velocity_floats(self, x, dx):
+        """(q1, q2, q3, dq1, dq2, dq3) = (IK(x), J(q)^-1 dx) on floats, elbow up; ValueError out
+        of reach, LinAlgError where the Jacobian is exactly singular."""
+        q = self.ik_floats(x, True)
+        return q + cramer3(self.fk_jacobian_floats(*q)[3:], floats3(dx))
+
+    # ---------------------------------------------------------------- array forms
+    def fk(self, q):
+        """Tip position in the world, (3,) (see :meth:`fk_floats`)."""
+        return np.array(self.fk_floats(*_floats3(q)))
+
+    tip_position = fk
 
     def jacobian(self, q):
         """Closed-form d fk / dq in the world frame, (3, 3)."""
-        c1, s1, _, _, c23, _, r, dr2, dr3 = self._terms(q)
-        J = [[-r * s1, dr2 * c1, dr3 * c1], [r * c1, dr2 * s1, dr3 * s1], [0.0, r, self.a3 * c23]]
-        return self._rotate_columns(J)
+        f = self.fk_jacobian_floats(*_floats3(q))
+        return np.array((f[3:6], f[6:9], f[9:12]))
+
+    def fk_jacobian(self, q):
+        """(fk(q), jacobian(q)) from one set of sines and cosines."""
+        f = self.fk_jacobian_floats(*_floats3(q))
+        return np.array(f[:3]), np.array((f[3:6], f[6:9], f[9:12]))
 
     def jacobian_dot(self, q, u):
         """dJ/dt along u (dq = u) of :meth:`jacobian`, in closed form, (3, 3)."""
-        c1, s1, c2, s2, c23, s23, r, dr2, dr3 = self._terms(q)
+        q1, q2, q3 = _floats3(q)
         u1, u2, u3 = _floats3(u)
-        u23 = u2 + u3
+        c1, s1 = math.cos(q1), math.sin(q1)
+        c2, s2 = math.cos(q2), math.sin(q2)
+        c23, s23 = math.cos(q2 + q3), math.sin(q2 + q3)
         a2, a3 = self.a2, self.a3
+        r = a2 * c2 + a3 * c23
+        dr2, dr3 = -a2 * s2 - a3 * s23, -a3 * s23
+        u23 = u2 + u3
         r_dot = dr2 * u2 + dr3 * u3
         dr2_dot = -a2 * c2 * u2 - a3 * c23 * u23
         dr3_dot = -a3 * c23 * u23
-        J = [
-            [-r_dot * s1 - r * c1 * u1, dr2_dot * c1 - dr2 * s1 * u1, dr3_dot * c1 - dr3 * s1 * u1],
-            [r_dot * c1 - r * s1 * u1, dr2_dot * s1 + dr2 * c1 * u1, dr3_dot * s1 + dr3 * c1 * u1],
-            [0.0, r_dot, -a3 * s23 * u23],
-        ]
-        return self._rotate_columns(J)
+        x0, x1, x2 = (
+            -r_dot * s1 - r * c1 * u1,
+            dr2_dot * c1 - dr2 * s1 * u1,
+            dr3_dot * c1 - dr3 * s1 * u1,
+        )
+        y0, y1, y2 = (
+            r_dot * c1 - r * s1 * u1,
+            dr2_dot * s1 + dr2 * c1 * u1,
+            dr3_dot * s1 + dr3 * c1 * u1,
+        )
+        c, s = self._cs
+        return np.array(
+            (
+                (c * x0 - s * y0, c * x1 - s * y1, c * x2 - s * y2),
+                (s * x0 + c * y0, s * x1 + c * y1, s * x2 + c * y2),
+                (0.0, r_dot, -a3 * s23 * u23),
+            )
+        )
 
     def ik(self, x, elbow_up: bool = True):
-        """Tip position (world) -> q; elbow up (q3 < 0 with the -y joint axes)."""
-        px, py, pz = _floats3(x)
-        b, R = self._b, self._R
-        dx, dy, dz = px - b[0], py - b[1], pz - b[2]
-        # p = R_base^T (x - base)
-        p0 = R[0] * dx + R[3] * dy + R[6] * dz
-        p1 = R[1] * dx + R[4] * dy + R[7] * dz
-        p2 = R[2] * dx + R[5] * dy + R[8] * dz
-        a2, a3 = self.a2, self.a3
-        q1 = math.atan2(p1, p0)
-        r = math.hypot(p0, p1)
-        z = p2 - self.d1
-        c3 = (r**2 + z**2 - a2**2 - a3**2) / (2 * a2 * a3)
-        if abs(c3) > 1.0:
-            raise ValueError(f"point {tuple(np.round(x, 4))} is out of reach of {self.spec.name}")
-        s3 = -math.sqrt(1.0 - c3**2) if elbow_up else math.sqrt(1.0 - c3**2)
-        q3 = math.atan2(s3, c3)
-        q2 = math.atan2(z, r) - math.atan2(a3 * s3, a2 + a3 * c3)
-        return np.array([q1, q2, q3])
+        """Tip position (world) -> q, (3,) (see :meth:`ik_floats`)."""
+        return np.array(self.ik_floats(x, elbow_up))
+
+    def ik_velocity(self, x, dx):
+        """(q, dq) = (ik(x), jacobian(q)^-1 dx) as arrays (see :meth:`ik_velocity_floats`)."""
+        f = self.ik_velocity_floats(floats3(x), floats3(dx))
+        return np.array(f[:3]), np.array(f[3:])
 
 
 class CartesianModel(ArmModel):

@@ -24,3 +24,25 @@ def solve3(A, b) -> np.ndarray:
     x2 = r1 * co[1] + r2 * (a * i - c * g) + r3 * (c * d - a * f)
     x3 = r1 * co[2] + r2 * (b_ * g - a * h) + r3 * (a * e - b_ * d)
     return np.array([x1, x2, x3]) / det
+
+
+def cramer3(A9, b3) -> tuple:
+    """A^-1 b by Cramer's rule on plain floats: A as 9 floats row by row, b as 3 floats; returns
+    3 floats. Raises ``numpy.linalg.LinAlgError`` where A is exactly singular."""
+    a, b_, c, d, e, f, g, h, i = A9
+    u, v, w = b3
+    m1, m2, m3 = e * i - f * h, f * g - d * i, d * h - e * g  # cofactors of row 0
+    det = a * m1 + b_ * m2 + c * m3
+    if det == 0.0:
+        raise np.linalg.LinAlgError("Singular matrix")
+    r = 1.0 / det
+    return (
+        (u * m1 + v * (c * h - b_ * i) + w * (b_ * f - c * e)) * r,
+        (u * m2 + v * (a * i - c * g) + w * (c * d - a * f)) * r,
+        (u * m3 + v * (b_ * g - a * h) + w * (a * e - b_ * d)) * r,
+    )
+
+
+def floats3(v) -> tuple:
+    """A 3-vector (array, list or tuple) as a sequence of plain floats (a tuple stays as is)."""
+    return v if type(v) is tuple else np.asarray(v, float).tolist()
