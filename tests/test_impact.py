@@ -352,7 +352,12 @@ def test_packed_observation_holds_each_named_quantity(cls):
     assert obs["force_ref"][0] == env.params["ff"]
     assert obs["normal_force"][0] == r.normal_force == info["contact_force"]
     np.testing.assert_array_equal(obs["position"], env.model.fk(q))
-    np.testing.assert_array_equal(obs["velocity"], env.model.jacobian(q) @ dq)  # no noise
+    if cls is ArmImpactEnv:  # J q' on floats: numpy's matmul sums in another order
+        np.testing.assert_allclose(
+            obs["velocity"], env.model.jacobian(q) @ dq, rtol=1e-12, atol=1e-15
+        )
+    else:
+        np.testing.assert_array_equal(obs["velocity"], env.model.jacobian(q) @ dq)  # no noise
     if cls is ArmImpactEnv:
         np.testing.assert_array_equal(obs["q"], q)
         np.testing.assert_array_equal(obs["dq"], dq)
@@ -417,3 +422,17 @@ def test_planar_arm_decoupling_closed_form_matches_newton_euler():
         np.testing.assert_allclose(got, ref, rtol=1e-11, atol=1e-9)
     with pytest.raises(np.linalg.LinAlgError):
         solve3(np.ones((3, 3)), np.ones(3))
+
+
+def test_planar_pose_velocity_closed_form_matches_the_model():
+    from contactgym.controllers.impedance import PlanarArmPlant
+    from contactgym.models.arms import PlanarA465Model
+
+    model = PlanarA465Model()
+    plant = PlanarArmPlant(model)
+    rng = np.random.default_rng(2)
+    for _ in range(50):
+        q, dq = rng.normal(size=3), 3 * rng.normal(size=3)
+        pose, vel = plant.pose_velocity(q.tolist(), dq.tolist())
+        np.testing.assert_array_equal(pose, model.fk(q))
+        np.testing.assert_allclose(vel, model.jacobian(q) @ dq, rtol=1e-12, atol=1e-14)

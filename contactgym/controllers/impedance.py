@@ -31,7 +31,7 @@ import math
 
 import numpy as np
 
-from .base import Policy, torque_to_action
+from .base import Policy
 
 
 def held_damping_factor(a):
@@ -253,6 +253,12 @@ class ImpactImpedancePolicy(Policy):
         self._reducing = False
         self._external_M = None
         self._external_switches = 0
+        # the per-period loop runs on plain floats (the axes are few): the loop's constants as
+        # lists, the held-damping factor of each (M_d, B_d) met so far
+        self._M, self._B, self._K = self.loop.M_d.tolist(), self.loop.B_d.tolist(), K_d.tolist()
+        self._ff, self._x_ref = self.loop.ff.tolist(), self.loop.x_ref.tolist()
+        self._limit = self.torque_limit.tolist()
+        self._held = {}
 
     # ------------------------------------------------------------------ schedule
     def _normal_impedance(self, v: float, a: float, t: float) -> tuple[float, float]:
@@ -280,41 +286,67 @@ class ImpactImpedancePolicy(Policy):
         return sw.M, g["B_d"]
 
     def act(self, obs) -> np.ndarray:
-        x, v, a, F = self.plant.task_state(obs)
+        x, v, a, F = self.plant.read(obs)
         n = self.axis
-        M, B = self._normal_impedance(v[n], a[n], float(np.asarray(obs["time"]).reshape(-1)[0]))
-        M_d, B_d = self.loop.M_d.copy(), self.loop.B_d.copy()
-        M_d[n], B_d[n] = M, B
-        return self._act(obs, x, v, F, M_d, B_d, None)
+        M, B = self._normal_impedance(v[n], a[n], _floats(obs["time"], 1)[0])
+        return self._act(obs, x, v, F, M, B, self._K[n])
 
     def act_impedance(self, obs, M_d, B_d, K_d=None) -> np.ndarray:
         """One period of the inner loop with the normal axis' (M_d, B_d[, K_d]) given (for the
         RL wrappers); bypasses the schedule."""
-        x, v, _, F = self.plant.task_state(obs)
-        n = self.axis
-        Md, Bd, Kd = self.loop.M_d.copy(), self.loop.B_d.copy(), self.loop.K_d.copy()
-        if self._external_M is not None and float(M_d) != self._external_M:
+        x, v, _, F = self.plant.read(obs)
+        M_d = float(M_d)
+        if self._external_M is not None and M_d != self._external_M:
             self._external_switches += 1
-        self._external_M = float(M_d)
-        Md[n], Bd[n] = float(M_d), float(B_d)
-        if K_d is not None:
-            Kd[n] = float(K_d)
-        return self._act(obs, x, v, F, Md, Bd, Kd)
+        self._external_M = M_d
+        K = self._K[self.axis] if K_d is None else float(K_d)
+        return self._act(obs, x, v, F, M_d, float(B_d), K)
 
-    def _act(self, obs, x, v, F, M_d, B_d, K_d) -> np.ndarray:
-        xdd = self.loop.accel(x, v, F, M_d, B_d, K_d)  # (8)
-        tau = self.plant.torque(obs, xdd, F)  # (7)
-        if self.telemetry is not None:
-            self.telemetry["M_d"] = float(M_d[self.axis])
-            self.telemetry["B_d"] = float(B_d[self.axis])
-            self.telemetry["switches"] = self.switches
-            self.telemetry["stopped"] = bool(self.stop.stopped)
-        return torque_to_action(tau, self.torque_limit)
+    def _held_factor(self, i: int, M: float, B: float) -> float:
+        """held_damping_factor(B dt / M) of axis i, computed once per (axis, M, B)."""
+        key = (i, M, B)
+        h = self._held.get(key)
+        if h is None:
+            h = self._held[key] = float(held_damping_factor(B * self.dt / M))
+        return h
+
+    def _act(self, obs, x, v, F, M_n, B_n, K_n) -> np.ndarray:
+        """(8) then (7) with the normal axis' (M_n, B_n, K_n); x, v, F: lists of floats."""
+        if not M_n > 0:
+            raise ValueError(f"impedance mass M_d must be positive, got {M_n!r}")
+        n = self.axis
+        M, B, K, ff, x_ref = self._M, self._B, self._K, self._ff, self._x_ref
+        xdd = []
+        for i in range(len(M)):  # (8), held-damping discretisation (module docstring)
+            Mi, Bi, Ki = (M_n, B_n, K_n) if i == n else (M[i], B[i], K[i])
+            N = ff[i] + F[i] - Bi * v[i] - Ki * (x[i] - x_ref[i])
+            xdd.append(N / Mi * self._held_factor(i, Mi, Bi))
+        tau = self.plant.torque_floats(obs, xdd, F)  # (7)
+        tel = self.telemetry
+        if tel is not None:
+            tel["M_d"] = M_n
+            tel["B_d"] = B_n
+            tel["switches"] = self.switches
+            tel["stopped"] = self.stop.stopped
+        # torque_to_action on floats: tau / limit clipped to [-1, 1] (NaN passes through)
+        out = []
+        for t, lim in zip(tau, self._limit, strict=True):
+            r = t / lim
+            out.append(-1.0 if r < -1.0 else 1.0 if r > 1.0 else r)
+        return np.array(out, np.float32)
 
     @property
     def switches(self) -> int:
         """Mass changes of the schedule plus those commanded through act_impedance."""
         return (self.switching.switches if self.switching else 0) + self._external_switches
+
+
+def _floats(value, n: int) -> list:
+    """An observation entry as a list of n floats (the fast path: a float64 array of shape
+    (n,), as the envs return)."""
+    if type(value) is np.ndarray and value.shape == (n,):
+        return value.tolist()
+    return np.asarray(value, float).reshape(n).tolist()
 
 
 class SliderPlant:
@@ -324,55 +356,137 @@ class SliderPlant:
         self.mass = float(mass)
 
     @staticmethod
-    def task_state(obs):
-        f = lambda k: np.asarray(obs[k], float).reshape(1)
-        return f("position"), f("velocity"), f("acceleration"), f("force")
+    def read(obs):
+        """(x, v, a, F) of the observation, lists of 1 float."""
+        return (
+            _floats(obs["position"], 1),
+            _floats(obs["velocity"], 1),
+            _floats(obs["acceleration"], 1),
+            _floats(obs["force"], 1),
+        )
+
+    @classmethod
+    def task_state(cls, obs):
+        return tuple(np.array(v) for v in cls.read(obs))
+
+    def torque_floats(self, obs, xdd, F) -> list:
+        return [self.mass * xdd[0] - F[0]]  # (7) with B = m, C = L = 0
 
     def torque(self, obs, xdd, F):
-        return self.mass * xdd - F  # (7) with B = m, C = L = 0
+        return self.mass * np.asarray(xdd, float) - np.asarray(F, float)  # (7)
 
 
 class PlanarArmPlant:
     """Task state and decoupling (7) of the planar arm in joint space (task X = (x, y, phi)):
     tau = H J^-1 (X''_d - J' q') + C q' + D q' + g - J^T F, with the model's closed forms
-    (H, C, g [B.16-B.35], J of spec 1.1) and J' q' in closed form (below)."""
+    (H, C, g [B.16-B.35] through ``model.inverse_dynamics``) and J, J' q' and the pose (B.4-B.5,
+    spec 1.1) in closed form on plain floats (below; the same formulas as ``model.fk`` and
+    ``model.jacobian``, one sin/cos per link angle)."""
 
     def __init__(self, model):
         self.model = model
+        self._a = model.a.tolist()
+        self._base = (float(model.base_xyz[0]), float(model.base_xyz[1]))
 
     @staticmethod
-    def task_state(obs):
-        f = lambda k: np.asarray(obs[k], float)
-        F = np.zeros(3)
-        F[:2] = f("force")
-        return f("position"), f("velocity"), f("acceleration"), F
+    def read(obs):
+        """(x, v, a, F) of the observation, lists of 3 floats (F = (F_x, F_y, 0))."""
+        f = _floats(obs["force"], 2)
+        return (
+            _floats(obs["position"], 3),
+            _floats(obs["velocity"], 3),
+            _floats(obs["acceleration"], 3),
+            [f[0], f[1], 0.0],
+        )
+
+    @classmethod
+    def task_state(cls, obs):
+        return tuple(np.array(v) for v in cls.read(obs))
+
+    def _trig(self, q):
+        """Absolute link angles theta_i = q_1 + ... + q_i and their sines and cosines."""
+        q1, q2, q3 = q
+        t2 = q1 + q2
+        t3 = q1 + q2 + q3
+        return (
+            t3,
+            (math.sin(q1), math.sin(t2), math.sin(t3)),
+            (math.cos(q1), math.cos(t2), math.cos(t3)),
+        )
+
+    def _jacobian_rows(self, s, c):
+        """The rows (x, y) of the analytic Jacobian (spec 1.1); the phi row is (1, 1, 1)."""
+        a1, a2, a3 = self._a
+        s1, s12, s123 = s
+        c1, c12, c123 = c
+        jx = (-a1 * s1 - a2 * s12 - a3 * s123, -a2 * s12 - a3 * s123, -a3 * s123)
+        jy = (a1 * c1 + a2 * c12 + a3 * c123, a2 * c12 + a3 * c123, a3 * c123)
+        return jx, jy
+
+    def pose_velocity(self, q, dq) -> tuple[list, list]:
+        """Task pose (x, y, phi) [B.4-B.5] and velocity J q' of joint lists q, dq (floats;
+        the pose equals ``model.fk`` bitwise, the velocity ``model.jacobian(q) @ dq`` to
+        rounding)."""
+        a1, a2, a3 = self._a
+        t3, s, c = self._trig(q)
+        jx, jy = self._jacobian_rows(s, c)
+        d1, d2, d3 = dq
+        pose = [
+            self._base[0] + a1 * c[0] + a2 * c[1] + a3 * c[2],
+            self._base[1] + a1 * s[0] + a2 * s[1] + a3 * s[2],
+            t3,
+        ]
+        vel = [
+            jx[0] * d1 + jx[1] * d2 + jx[2] * d3,
+            jy[0] * d1 + jy[1] * d2 + jy[2] * d3,
+            d1 + d2 + d3,
+        ]
+        return pose, vel
 
     def jacobian_dot_dq(self, q, dq) -> np.ndarray:
         """J' q' of (x, y, phi) = sum_i a_i (cos, sin)(theta_i) with theta_i = q_1 + ... + q_i:
         -sum_i a_i w_i^2 (cos, sin)(theta_i), w_i = theta_i', and 0 for phi."""
-        q1, q2, q3 = q.tolist()
-        d1, d2, d3 = dq.tolist()
-        th = (q1, q1 + q2, q1 + q2 + q3)
+        _, s, c = self._trig(np.asarray(q, float).tolist())
+        return np.array(self._jdot_dq(s, c, np.asarray(dq, float).tolist()))
+
+    def _jdot_dq(self, s, c, dq) -> list:
+        d1, d2, d3 = dq
         w2 = (d1 * d1, (d1 + d2) ** 2, (d1 + d2 + d3) ** 2)
         ax = ay = 0.0
-        for a_i, t_i, w_i in zip(self.model.a.tolist(), th, w2, strict=True):
-            ax -= a_i * w_i * math.cos(t_i)
-            ay -= a_i * w_i * math.sin(t_i)
-        return np.array([ax, ay, 0.0])
+        for a_i, s_i, c_i, w_i in zip(self._a, s, c, w2, strict=True):
+            ax -= a_i * w_i * c_i
+            ay -= a_i * w_i * s_i
+        return [ax, ay, 0.0]
+
+    def torque_floats(self, obs, xdd, F) -> list:
+        """(7) for lists of floats xdd, F (q, dq read from the observation)."""
+        q, dq = _floats(obs["q"], 3), _floats(obs["dq"], 3)
+        _, s, c = self._trig(q)
+        jx, jy = self._jacobian_rows(s, c)
+        jdq = self._jdot_dq(s, c, dq)
+        J = (jx, jy, (1.0, 1.0, 1.0))
+        qdd = _solve3_floats(J, [xdd[i] - jdq[i] for i in range(3)])
+        tau = self.model.inverse_dynamics(q, dq, qdd).tolist()  # H qdd + C q' + D q' + g
+        F1, F2, F3 = F
+        return [tau[j] - (jx[j] * F1 + jy[j] * F2 + F3) for j in range(3)]  # - J^T F
 
     def torque(self, obs, xdd, F):
-        m = self.model
-        q, dq = np.asarray(obs["q"], float), np.asarray(obs["dq"], float)
-        J = m.jacobian(q)
-        qdd = solve3(J, xdd - self.jacobian_dot_dq(q, dq))
-        tau = m.mass_matrix(q) @ qdd + m.coriolis_matrix(q, dq) @ dq + m.D @ dq + m.gravity(q)
-        return tau - J.T @ F  # (7) in joint space
+        return np.array(
+            self.torque_floats(
+                obs, np.asarray(xdd, float).tolist(), np.asarray(F, float).reshape(3).tolist()
+            )
+        )
 
 
 def solve3(A, b) -> np.ndarray:
     """x with A x = b for a (3, 3) A by the adjugate (a few us instead of LAPACK's ~20)."""
-    (a, b_, c), (d, e, f), (g, h, i) = A.tolist()
-    r1, r2, r3 = np.asarray(b, float).tolist()
+    return np.array(_solve3_floats(np.asarray(A, float).tolist(), np.asarray(b, float).tolist()))
+
+
+def _solve3_floats(A, b) -> list:
+    """:func:`solve3` on nested sequences of floats; returns a list."""
+    (a, b_, c), (d, e, f), (g, h, i) = A
+    r1, r2, r3 = b
     co = (e * i - f * h, f * g - d * i, d * h - e * g)  # cofactors of the first row
     det = a * co[0] + b_ * co[1] + c * co[2]
     if det == 0.0 or not math.isfinite(det):
@@ -380,7 +494,7 @@ def solve3(A, b) -> np.ndarray:
     x1 = r1 * co[0] + r2 * (c * h - b_ * i) + r3 * (b_ * f - c * e)
     x2 = r1 * co[1] + r2 * (a * i - c * g) + r3 * (c * d - a * f)
     x3 = r1 * co[2] + r2 * (b_ * g - a * h) + r3 * (a * e - b_ * d)
-    return np.array([x1, x2, x3]) / det
+    return [x1 / det, x2 / det, x3 / det]
 
 
 #: Named gain sets of the paper's figures (Figs. 5-8 of paper 003), each a baseline of the envs:

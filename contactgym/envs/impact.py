@@ -8,6 +8,8 @@ ff quickly, with a low peak and without bouncing. See the class docstrings.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from gymnasium import spaces
 
@@ -80,6 +82,19 @@ class _ImpactEnv(ContactEnv):
             start += box.shape[0]
         self._obs_size = start
         self._flat = self._obs_cur = None
+        self._symmetric_bound = None
+        n = self.normal_axis
+        offsets = {k: sl.start for k, sl in self._obs_slices}
+        self._i_velocity, self._i_acceleration = (
+            offsets["velocity"] + n,
+            offsets["acceleration"] + n,
+        )
+        self._n_task = self.observation_space["velocity"].shape[0]
+        self._zero_task = [0.0] * self._n_task
+        self._noisy = self.noise["velocity"] > 0 or self.noise["acceleration"] > 0
+        self._band = self.band_pct / 100.0
+        self._ashape = self.action_space.shape
+        assert (self.action_space.low == -1).all() and (self.action_space.high == 1).all()
 
     # -------------------------------------------------------------- arguments
     @staticmethod
@@ -149,11 +164,11 @@ class _ImpactEnv(ContactEnv):
         world.configure()  # per-episode K_e, B_e
         self.wall = Wall(p["K_e"], p["B_e"], p["x_e"])
         self._build_scene(p)
+        self._limit = self.torque_limit.tolist()
         self.sensor = ContactSensor(world, self.robot.body, self.contact_link, self.surface)
-        self._reading = self.sensor.read()
-        self._v_prev = self._read_state()
-        self._acc = np.zeros_like(self._v_prev)
-        self._zeros = np.zeros(self._v_prev.size)
+        self._take(self.sensor.read())
+        self._read_state()
+        self._acc = self._zero_task
         self._noise_draw()
         self.telemetry = {}
         self.episode_log = None
@@ -161,40 +176,67 @@ class _ImpactEnv(ContactEnv):
         self._log_n = 0
         self._log_step(self._observe_raw())
 
-    def _read_state(self) -> np.ndarray:
-        """Joint state from PyBullet; caches the task position; returns the true task velocity."""
-        self._state = self.robot.state()
-        self._x = self._true_position()
-        return self._true_velocity()
+    def _take(self, r) -> None:
+        """Keep the contact reading and the plain floats the step needs from it."""
+        self._reading = r
+        self._fn = r.normal_force
+        self._in_contact = r.n_points > 0 and r.normal_force > 0.0  # ContactReading.in_contact
+        self._force = r.force.tolist()
 
     def _noise_draw(self):
         """Bounded uniform noise on velocity and acceleration (spec A22), one draw per period:
-        the same stream and values as ``rng.uniform(-b, b, n)`` for velocity then acceleration."""
-        n = self._v_prev.size
+        the same stream and values as ``rng.uniform(-b, b, n)`` for velocity then acceleration.
+        ``_nv``, ``_na``: lists of n floats (zeros without noise: no draw)."""
+        n = self._n_task
         draw_v, draw_a = self.noise["velocity"] > 0, self.noise["acceleration"] > 0
         if not (draw_v or draw_a):
-            self._nv = self._na = self._zeros
+            self._nv = self._na = self._zero_task
             return
         u = self.np_random.random(n * (draw_v + draw_a))
         lo, rg = self._noise_lo, self._noise_range
-        self._nv = lo["velocity"] + rg["velocity"] * u[:n] if draw_v else self._zeros
-        self._na = lo["acceleration"] + rg["acceleration"] * u[-n:] if draw_a else self._zeros
+        self._nv = (lo["velocity"] + rg["velocity"] * u[:n]).tolist() if draw_v else self._zero_task
+        self._na = (
+            (lo["acceleration"] + rg["acceleration"] * u[-n:]).tolist()
+            if draw_a
+            else self._zero_task
+        )
 
-    def _apply_action(self, action: np.ndarray) -> None:
-        self.robot.set_torques((np.asarray(action, float) * self.torque_limit).tolist())
+    def _validate_action(self, action):
+        """The base check on plain floats for the usual input (a float32 array of the action
+        shape): finite entries, clipped to [-1, 1]; anything else goes to the base class (its
+        errors and conversions). Returns the clipped action as a list of floats."""
+        if (
+            type(action) is np.ndarray
+            and action.dtype == np.float32
+            and action.shape == self._ashape
+        ):
+            out = action.tolist()
+            for i, a in enumerate(out):
+                if not -1.0 <= a <= 1.0:  # out of range, or NaN
+                    if not math.isfinite(a):
+                        return super()._validate_action(action)  # raises its ValueError
+                    out[i] = -1.0 if a < -1.0 else 1.0
+            return out
+        return super()._validate_action(action).tolist()
+
+    def _apply_action(self, action: list) -> None:
+        self.robot.set_torques([a * t for a, t in zip(action, self._limit, strict=True)])
 
     def _observe(self) -> dict:
         if self._steps > 0:
-            self._reading = self.sensor.read()
-            v = self._read_state()
-            self._acc = (v - self._v_prev) / self._T  # x''_{k-1} (spec 003.4)
-            self._v_prev = v
-            self._noise_draw()
+            self._take(self.sensor.read())
+            v_prev = self._v
+            self._read_state()
+            self._acc = self._finite_difference(self._v, v_prev)  # x''_{k-1} (spec 003.4)
+            if self._noisy:
+                self._noise_draw()
         return self._observe_raw()
 
-    def _pack(self, flat: np.ndarray) -> dict:
-        """The observation dict of views into ``flat`` (laid out in the space's key order)."""
-        self._flat = flat
+    def _pack(self, values) -> dict:
+        """The observation dict of views into one float64 buffer holding ``values`` (laid out in
+        the space's key order)."""
+        self._values = values
+        self._flat = flat = np.array(values)
         self._obs_cur = obs = {k: flat[s] for k, s in self._obs_slices}
         return obs
 
@@ -203,50 +245,53 @@ class _ImpactEnv(ContactEnv):
         if obs is not self._obs_cur:
             return super()._sane(obs)
         if self._obs_bounds is None:
-            self._obs_bounds = self._flat_bounds()
+            self._obs_bounds = _, low, high = self._flat_bounds()
+            b = self.max_abs_observation
+            self._symmetric_bound = b if (low == -b).all() and (high == b).all() else None
+        b = self._symmetric_bound
+        if b is not None:  # every bound is +-max_abs_observation: check the packed floats
+            return all(-b <= v <= b for v in self._values)  # NaN fails too
         _, low, high = self._obs_bounds
         flat = self._flat
         return bool(((flat >= low) & (flat <= high)).all())
 
     def _reward(self, obs: dict) -> float:
         """-|F_c - ff|/ff integrated over the control period, in ms."""
-        err = abs(self._reading.normal_force - self._ff) / self._ff
-        return -err * self._T * 1e3
+        return -abs(self._fn - self._ff) / self._ff * self._T * 1e3
 
     def _task_done(self):
         return False, self._steps >= self.n_steps
 
     def _contact_info(self):
-        r = self._reading
-        return bool(r.in_contact), float(r.normal_force)
+        return self._in_contact, self._fn
 
     def _penetration(self) -> float:
-        return float(self._reading.penetration)
+        return self._reading.penetration
 
     def _is_success(self) -> bool:
         ff = self._ff
-        return abs(self._reading.normal_force - ff) <= self.band_pct / 100.0 * ff
+        return abs(self._fn - ff) <= self._band * ff
 
     def _after_step(self, obs: dict) -> None:
         self._log_step(obs)
 
     def _log_step(self, obs) -> None:
         """One row of the episode log (``_log_keys``) into a preallocated buffer."""
-        r = self._reading
         n = self.normal_axis
         i = self._log_n
         if i == len(self._log_buf):  # stepped past the horizon: grow
             self._log_buf = np.concatenate([self._log_buf, np.empty_like(self._log_buf)])
         tel = self.telemetry
+        flat = self._flat
         self._log_buf[i] = (
             self.world.time,
             self._x[n],
-            self._v_prev[n],
+            self._v[n],
             self._acc[n],
-            obs["velocity"][n],
-            obs["acceleration"][n],
-            r.normal_force,
-            r.in_contact,
+            flat[self._i_velocity],
+            flat[self._i_acceleration],
+            self._fn,
+            self._in_contact,
             tel.get("M_d", np.nan),
             tel.get("B_d", np.nan),
         )
@@ -412,29 +457,31 @@ class ImpactEnv(_ImpactEnv):
             self.world, wall, self.model.spec.extra["tip_radius"], ContactParameters(), size=0.2
         )
         self.world.client.changeDynamics(self.robot.body, 0, lateralFriction=0.0, restitution=0.0)
+        self._x_base = float(self.model.base_xyz[0])
 
-    def _true_velocity(self):
-        return self._state[1].copy()
+    def _read_state(self) -> None:
+        """Slider position (the model's fk on floats) and velocity, as 1-element lists."""
+        q, dq = self.robot.state()
+        self._x = [self._x_base + q.item() + self.model.tip_offset]  # model.fk
+        self._v = [dq.item()]
 
-    def _true_position(self):
-        return self.model.fk(self._state[0])
+    def _finite_difference(self, v, v_prev):
+        return [(v[0] - v_prev[0]) / self._T]
 
     def _observe_raw(self) -> dict:
-        r = self._reading
         # the Dict space's key order: acceleration, force, force_ref, normal_force, position,
         # time, velocity
-        flat = np.array(
+        return self._pack(
             (
                 self._acc[0] + self._na[0],
-                r.force[0],
+                self._force[0],
                 self._ff,
-                r.normal_force,
+                self._fn,
                 self._x[0],
                 self.world.time,
-                self._v_prev[0] + self._nv[0],
+                self._v[0] + self._nv[0],
             )
         )
-        return self._pack(flat)
 
     def controller_context(self) -> dict:
         x_start = self.params["x_e"]  # the known start point (the tip starts at the wall)
@@ -514,6 +561,7 @@ class ArmImpactEnv(_ImpactEnv):
 
     def _build_spaces(self):
         self.model = PlanarA465Model()
+        self._kinematics = PlanarArmPlant(self.model)
         self.torque_limit = self.model.torque_limit * self.torque_scale
         self.action_space = torque_action_space(3)
         self.observation_space = spaces.Dict(
@@ -545,27 +593,38 @@ class ArmImpactEnv(_ImpactEnv):
             self.world, surface, self.model.spec.extra["tip_radius"], ContactParameters(), size=0.1
         )
 
-    def _true_velocity(self):
-        q, dq = self._state
-        return self.model.jacobian(q) @ dq
+    def _read_state(self) -> None:
+        """Joint state and the task pose and velocity J q' (closed forms on floats)."""
+        q, dq = self.robot.state()
+        self._q, self._dq = q.tolist(), dq.tolist()
+        self._x, self._v = self._kinematics.pose_velocity(self._q, self._dq)
 
-    def _true_position(self):
-        return self.model.fk(self._state[0])
+    def _finite_difference(self, v, v_prev):
+        T = self._T
+        return [(v[0] - v_prev[0]) / T, (v[1] - v_prev[1]) / T, (v[2] - v_prev[2]) / T]
 
     def _observe_raw(self) -> dict:
-        r = self._reading
-        q, dq = self._state
-        flat = np.empty(self._obs_size)  # in the Dict space's key order
-        flat[0:3] = self._acc + self._na  # acceleration
-        flat[3:6] = dq
-        flat[6:8] = r.force[:2]  # force
-        flat[8] = self._ff  # force_ref
-        flat[9] = r.normal_force
-        flat[10:13] = self._x  # position
-        flat[13:16] = q
-        flat[16] = self.world.time
-        flat[17:20] = self._v_prev + self._nv  # velocity
-        return self._pack(flat)
+        a, na, v, nv, f = self._acc, self._na, self._v, self._nv, self._force
+        # in the Dict space's key order: acceleration, dq, force, force_ref, normal_force,
+        # position, q, time, velocity
+        return self._pack(
+            (
+                a[0] + na[0],
+                a[1] + na[1],
+                a[2] + na[2],
+                *self._dq,
+                f[0],
+                f[1],
+                self._ff,
+                self._fn,
+                *self._x,
+                *self._q,
+                self.world.time,
+                v[0] + nv[0],
+                v[1] + nv[1],
+                v[2] + nv[2],
+            )
+        )
 
     def controller_context(self) -> dict:
         x0 = self._start_pose(self.params)  # the known start pose
