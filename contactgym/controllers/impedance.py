@@ -259,6 +259,7 @@ class ImpactImpedancePolicy(Policy):
         self._ff, self._x_ref = self.loop.ff.tolist(), self.loop.x_ref.tolist()
         self._limit = self.torque_limit.tolist()
         self._held = {}
+        self._h = [self._held_factor(i, M, self._B[i]) for i, M in enumerate(self._M)]
 
     # ------------------------------------------------------------------ schedule
     def _normal_impedance(self, v: float, a: float, t: float) -> tuple[float, float]:
@@ -315,12 +316,15 @@ class ImpactImpedancePolicy(Policy):
         if not M_n > 0:
             raise ValueError(f"impedance mass M_d must be positive, got {M_n!r}")
         n = self.axis
-        M, B, K, ff, x_ref = self._M, self._B, self._K, self._ff, self._x_ref
+        M, B, K, ff, x_ref, h = self._M, self._B, self._K, self._ff, self._x_ref, self._h
         xdd = []
         for i in range(len(M)):  # (8), held-damping discretisation (module docstring)
-            Mi, Bi, Ki = (M_n, B_n, K_n) if i == n else (M[i], B[i], K[i])
-            N = ff[i] + F[i] - Bi * v[i] - Ki * (x[i] - x_ref[i])
-            xdd.append(N / Mi * self._held_factor(i, Mi, Bi))
+            if i == n:
+                N = ff[i] + F[i] - B_n * v[i] - K_n * (x[i] - x_ref[i])
+                xdd.append(N / M_n * self._held_factor(i, M_n, B_n))
+            else:  # the constant impedance of the other axes
+                N = ff[i] + F[i] - B[i] * v[i] - K[i] * (x[i] - x_ref[i])
+                xdd.append(N / M[i] * h[i])
         tau = self.plant.torque_floats(obs, xdd, F)  # (7)
         tel = self.telemetry
         if tel is not None:
@@ -379,13 +383,17 @@ class SliderPlant:
 class PlanarArmPlant:
     """Task state and decoupling (7) of the planar arm in joint space (task X = (x, y, phi)):
     tau = H J^-1 (X''_d - J' q') + C q' + D q' + g - J^T F, with the model's closed forms
-    (H, C, g [B.16-B.35] through ``model.inverse_dynamics``) and J, J' q' and the pose (B.4-B.5,
+    (H, C, g [B.16-B.35]; D diagonal) and J, J' q' and the pose (B.4-B.5,
     spec 1.1) in closed form on plain floats (below; the same formulas as ``model.fk`` and
     ``model.jacobian``, one sin/cos per link angle)."""
 
     def __init__(self, model):
         self.model = model
         self._a = model.a.tolist()
+        D = np.asarray(model.D, float)
+        if np.count_nonzero(D - np.diag(np.diag(D))):
+            raise ValueError("PlanarArmPlant expects a diagonal joint damping D")
+        self._D = np.diag(D).tolist()
         self._base = (float(model.base_xyz[0]), float(model.base_xyz[1]))
 
     @staticmethod
@@ -465,10 +473,22 @@ class PlanarArmPlant:
         jx, jy = self._jacobian_rows(s, c)
         jdq = self._jdot_dq(s, c, dq)
         J = (jx, jy, (1.0, 1.0, 1.0))
-        qdd = _solve3_floats(J, [xdd[i] - jdq[i] for i in range(3)])
-        tau = self.model.inverse_dynamics(q, dq, qdd).tolist()  # H qdd + C q' + D q' + g
+        q1dd, q2dd, q3dd = _solve3_floats(J, [xdd[i] - jdq[i] for i in range(3)])
+        m = self.model
+        H, C = m.mass_matrix(q).tolist(), m.coriolis_matrix(q, dq).tolist()
+        g = m.gravity(q).tolist()
+        d1, d2, d3 = dq
         F1, F2, F3 = F
-        return [tau[j] - (jx[j] * F1 + jy[j] * F2 + F3) for j in range(3)]  # - J^T F
+        return [  # H qdd + C q' + D q' + g - J^T F, summed as model.inverse_dynamics does
+            H[j][0] * q1dd
+            + H[j][1] * q2dd
+            + H[j][2] * q3dd
+            + (C[j][0] * d1 + C[j][1] * d2 + C[j][2] * d3)
+            + self._D[j] * dq[j]
+            + g[j]
+            - (jx[j] * F1 + jy[j] * F2 + F3)
+            for j in range(3)
+        ]
 
     def torque(self, obs, xdd, F):
         return np.array(

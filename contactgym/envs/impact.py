@@ -386,8 +386,9 @@ class ImpactEnv(_ImpactEnv):
     state is not finite or the penetration exceeds 5 cm.
 
     ## Arguments
-    ``physics`` (dict of PhysicsSettings fields; default dt = 1e-5 s, 1 physics step per control
-    period), ``duration``, ``noise`` (False; True = uniform bounds 0.01 m/s and 10 m/s^2 on
+    ``physics`` (dict of PhysicsSettings fields; default dt = 1e-6 s, 10 physics steps per
+    control period of 10 us; the control period is ``dt * steps_per_control``, so give both to
+    change it), ``duration``, ``noise`` (False; True = uniform bounds 0.01 m/s and 10 m/s^2 on
     velocity and acceleration, or a dict ``{"velocity": b_v, "acceleration": b_a}``), ``K_e``,
     ``B_e``, ``v0``, ``x_e``, ``ff`` (nominal values) and ``randomize``. ``reset(options=...)``
     accepts ``K_e, B_e, v0, x_e, ff`` and ``randomize`` (K_e log-uniform in [1e4, 1e6] N/m, B_e
@@ -397,34 +398,47 @@ class ImpactEnv(_ImpactEnv):
     ## Physics
     | setting | value |
     |---|---|
-    | physics step / control period | 1e-5 s / 1e-5 s |
-    | contact | global CFM = 1/B_e, contact ERP = K_e dt/B_e (re-applied each reset), slop 0 |
+    | physics step / control period | 1e-6 s / 1e-5 s (10 steps, the force held over them) |
+    | contact | global CFM = 1/B_e, ERP = K_e dt/B_e (re-applied each reset), slop 0 |
     | solver iterations | 10; gravity along -z (normal to the motion) |
     | restitution, friction | 0 |
-    | contact sensor | sum of getContactPoints normal forces on the slider's sphere face |
+    | contact sensor | sum of getContactPoints normal forces on the sphere face, sampled |
+    |  | at the end of each control period (that instant's force, not the period's mean) |
 
-    The control period is ``dt * steps_per_control`` (``physics={"dt": ..., "steps_per_control":
-    ...}``). What the default (10 us / 10 us) buys, measured against the exact model:
+    Why 10 physics steps: the controller's period stays the paper's 10 us; the plant is
+    integrated on a finer grid (the thesis spec's T/6...T/10) so that the Python cost of an env
+    step stays small next to the physics (issue 8's overhead ratio; 5 steps were not enough with
+    random actions). Measured against the exact model (the same controller on the exact linear
+    plant, ``models.impact``):
 
-    | check | dt = 1e-5 (default) | dt = 5e-5 | dt = 1e-4 |
-    |---|---|---|---|
-    | ``fixed`` first-impact peak | +0.04 % | +0.18 % | +0.36 % |
-    | ``fixed`` first-contact duration | -0.08 % | -0.17 % | -0.59 % |
-    | ``mass_switching`` (1 <-> 10 kg) peak / settling | 204.7 N / 18.9 ms | 207.9 / 18.4 | - |
-    | ``switching_Mmin_0p1`` peak | 133.1 N | 136.5 N | - |
-    | ``fixed_light`` (M_d = 1 kg) peak over 0.3 s | ~240 N | 352 N (sampled-loop pumping) | - |
+    | check (physics step x steps per period) | 1 us x 10 | 2 us x 5 | 10 us x 1 | 50 us x 1 |
+    |---|---|---|---|---|
+    | ``fixed`` first-impact peak | +0.003 % | +0.007 % | +0.035 % | +0.18 % |
+    | ``fixed`` first-contact duration | +0.001 % | +0.001 % | -0.08 % | -0.17 % |
+    | ``fixed`` ring-down damping ratio | 0.00263 | 0.00261 | 0.00269 | 0.0050 |
+    | ``mass_switching`` peak, settling | 204.3, 18.8 | 204.3, 18.8 | 204.7, 18.9 | 207.9, 18.4 |
+    | ``switching_Mmin_0p1`` peak | 132.7 N | 132.7 N | 133.1 N | 136.5 N |
+    | ``fixed_light`` peak over 0.3 s | 240.2 N | 240.4 N | 241.4 N | 918 N (a) |
 
-    (exact continuous loop: 430.4 N, 11.87 ms; 204 N / 19 ms; 132 N; 239 N.) The ring-down is
-    slightly over-damped: coefficient of restitution 0.9916 vs 0.9927 exact (damping ratio
-    0.0027 vs 0.0023; Bullet's implicit contact damper). The sampled impedance loop needs a
-    period well below sqrt(M_min/K_e) (32 us at 1 kg, 3 us at 0.01 kg): the M_min = 0.01 kg case
-    of Fig. 5 runs at 2 us in ``evaluation_cases``.
+    The control period is 10 us in the first three columns (1 us x 10 is the default) and 50 us
+    in the last (the quick evaluation set's). At 100 us x 1: +0.36 %, -0.59 %, 0.0067.
+    Peaks in N, settling times in ms. (a) sampled-loop pumping (352 N within the quick set's
+    50 ms).
+
+    (Exact continuous loop: 430.4 N, 11.87 ms, damping ratio 0.00232 (0.00234 sampled at
+    10 us); 204 N / 19 ms; 132 N; 239 N.) The ring-down is over-damped by 13-16 % (coefficient
+    of restitution 0.9918 vs 0.9927 exact) at every step from 1e-5 down to 1e-6 s: Bullet's
+    compliant contact adds damping that a finer step does not remove (the notes' "needs dt <=
+    1e-6" does not hold for this route); the peak and the contact duration converge. The sampled
+    impedance loop needs a period well below sqrt(M_min/K_e) (32 us at 1 kg, 3 us at 0.01 kg):
+    the M_min = 0.01 kg case of Fig. 5 runs at a 2 us period in ``evaluation_cases``.
 
     ## Version History
-    * v0: initial version.
+    * v0: initial version (physics step 1e-5 s x 1 per period until the throughput pass of
+      issue 8 made it 1e-6 s x 10; the control period stayed 10 us).
     """
 
-    physics = PhysicsSettings(dt=1e-5, steps_per_control=1, contact_slop=0.0)
+    physics = PhysicsSettings(dt=1e-6, steps_per_control=10, contact_slop=0.0)
     normal_axis = 0
     camera = {"eye": (-0.12, -0.32, 0.1), "target": (0.0, 0.0, 0.0), "up": (0.0, 0.0, 1.0)}
 
@@ -536,17 +550,24 @@ class ArmImpactEnv(_ImpactEnv):
     ## Physics
     | setting | value |
     |---|---|
-    | physics step / control period | 1e-5 s / 1e-5 s |
+    | physics step / control period | 2e-6 s / 1e-5 s (5 steps, the torques held over them) |
     | contact | global CFM = 1/B_e, ERP = K_e dt/B_e, slop 0, frictionless, 1 cm ball tip |
     | gravity | -9.81 m/s^2 along y (compensated by the baselines' model) |
     | joint damping | thesis values, applied by PyBullet and in the model |
 
+    Five physics steps per period are the fewest that keep the Python cost of an env step (and
+    of the decoupling baselines) within issue 8's overhead targets. Against the exact 1-DOF
+    model, the ``fixed`` first impact: peak +0.004 %, contact duration +0.001 %, ring-down
+    damping ratio 0.00263 (exact 0.00232); at 1e-5 s x 1 (v0 before the finer grid): +0.029 %,
+    +0.001 %, 0.00242; at 5e-5 s x 1: +0.15 %, +0.25 %, 0.0037.
+
     ## Version History
-    * v0: initial version.
+    * v0: initial version (physics step 1e-5 s x 1 per period until the throughput pass of
+      issue 8 made it 2e-6 s x 5; the control period stayed 10 us).
     """
 
     physics = PhysicsSettings(
-        dt=1e-5, steps_per_control=1, contact_slop=0.0, gravity=(0.0, -9.81, 0.0)
+        dt=2e-6, steps_per_control=5, contact_slop=0.0, gravity=(0.0, -9.81, 0.0)
     )
     normal_axis = 1
     start_xy = (0.45, 0.15)
@@ -691,25 +712,30 @@ def _case(scenario, baseline, env_id, env_kwargs, seeds, paper, options=None):
 def evaluation_cases(quick: bool = False) -> list[dict]:
     """Paper 003's Figs. 5-8 on Impact-v0, the 50 randomised walls, and ArmImpact-v0.
 
-    Full mode runs at the env defaults (dt = 1e-5 s) except where stated: the M_min = 0.01 kg
-    (Fig. 5) and M_max = 1000 kg (Fig. 6) cases at 2e-6 s (their sampled loops need it: at 1e-5
-    the M_max = 1000 peak is 417.3 N instead of the exact 415.6 N), the randomised comparison at
-    5e-5 s. Fig. 6 runs 0.3 s (0.2 s at M_max = 1000), not the spec's 1.5 s: every case that
-    settles does so within 0.15 s. ``quick`` runs everything at 5e-5 s (M_min = 0.01 at 5e-6 s)
-    with short horizons and few seeds. ``paper`` holds the paper's qualitative claims;
-    ``reconstruction`` the spec's exact-model values (not from the paper).
+    Full mode runs at the env defaults (10 us control period; physics step 1 us on Impact-v0,
+    2 us on ArmImpact-v0) except where stated: the M_min = 0.01 kg (Fig. 5) and M_max = 1000 kg
+    (Fig. 6) cases at a 2 us control period on the 1 us physics grid (their sampled loops need
+    it: at 10 us the M_max = 1000 peak is 417.3 N instead of the exact 415.6 N), the randomised
+    comparison at 50 us x 1. Fig. 6 runs 0.3 s (0.2 s at M_max = 1000), not the spec's 1.5 s:
+    every case that settles does so within 0.15 s. ``quick`` runs everything at 50 us x 1
+    (M_min = 0.01 at 5 us x 1) with short horizons and few seeds. Every case that sets the
+    physics gives both ``dt`` and ``steps_per_control`` (the control period is their product).
+    ``paper`` holds the paper's qualitative claims; ``reconstruction`` the spec's exact-model
+    values (not from the paper).
     """
     imp, arm = "contactgym/Impact-v0", "contactgym/ArmImpact-v0"
-    fast = {"dt": 5e-5}
+    # the control period is dt * steps_per_control: every case that sets the physics states both
+    fast = {"dt": 5e-5, "steps_per_control": 1}  # 50 us control period, 50 us physics step
+    short = {"dt": 1e-6, "steps_per_control": 2}  # 2 us control period on the default 1 us grid
 
     def kw(duration, physics=None, **extra):
         d = {"duration": duration, **extra}
         if quick:  # everything at 50 us (5 us where the full run needs 2 us), short horizons
-            d["physics"] = {"dt": 5e-6} if physics == {"dt": 2e-6} else dict(fast)
+            d["physics"] = {"dt": 5e-6, "steps_per_control": 1} if physics == short else dict(fast)
             d["duration"] = min(duration, 0.3 if extra.pop("long", False) else 0.05)
             d.pop("long", None)
         elif physics is not None:
-            d["physics"] = physics
+            d["physics"] = dict(physics)
         d.pop("long", None)
         return d
 
@@ -723,7 +749,7 @@ def evaluation_cases(quick: bool = False) -> list[dict]:
         ("0.01", "switching_Mmin_0p01"),
     ]
     for m, bl in fig5:
-        phys = {"dt": 2e-6} if m == "0.01" else None
+        phys = short if m == "0.01" else None
         dur = 0.02 if m == "0.01" else 0.3
         cases.append(
             _case(
@@ -741,7 +767,7 @@ def evaluation_cases(quick: bool = False) -> list[dict]:
     for m in ("10", "20", "50", "100", "1000"):
         bl = "switching_Mmin_10p0" if m == "10" else f"switching_Mmin10_Mmax_{m}"
         # u ~ -F at M_max = 1000: the sampled loop needs a short period (quick: 50 us anyway)
-        phys = {"dt": 2e-6} if m == "1000" and not quick else None
+        phys = short if m == "1000" and not quick else None
         cases.append(
             _case(
                 f"fig6: M_max={m}",
