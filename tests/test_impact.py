@@ -448,3 +448,23 @@ def test_planar_pose_velocity_closed_form_matches_the_model():
         pose, vel = plant.pose_velocity(q.tolist(), dq.tolist())
         np.testing.assert_array_equal(pose, model.fk(q))
         np.testing.assert_allclose(vel, model.jacobian(q) @ dq, rtol=1e-12, atol=1e-14)
+
+
+@pytest.mark.parametrize("cls", [ImpactEnv, ArmImpactEnv])
+def test_action_check_fast_path_matches_the_base_check(cls):
+    """float32 actions take the float path; its clip equals the base class's, NaN/inf raise."""
+    from contactgym.envs.base import ContactEnv
+
+    env = cls(duration=0.001)
+    env.reset(seed=0)
+    rng = np.random.default_rng(0)
+    n = env.action_space.shape[0]
+    for _ in range(50):
+        a = rng.uniform(-3, 3, n).astype(np.float32)
+        expected = ContactEnv._validate_action(env, a).tolist()
+        assert env._validate_action(a) == expected
+        assert env._validate_action(a.astype(np.float64)) == expected  # the base path
+    for bad in (np.nan, np.inf, -np.inf):
+        with pytest.raises(ValueError):
+            env._validate_action(np.full(n, bad, np.float32))
+    env.close()

@@ -80,7 +80,6 @@ class _ImpactEnv(ContactEnv):
         for k, box in self.observation_space.spaces.items():
             self._obs_slices.append((k, slice(start, start + box.shape[0])))
             start += box.shape[0]
-        self._obs_size = start
         self._flat = self._obs_cur = None
         self._symmetric_bound = None
         n = self.normal_axis
@@ -93,8 +92,8 @@ class _ImpactEnv(ContactEnv):
         self._zero_task = [0.0] * self._n_task
         self._noisy = self.noise["velocity"] > 0 or self.noise["acceleration"] > 0
         self._band = self.band_pct / 100.0
-        self._ashape = self.action_space.shape
-        assert (self.action_space.low == -1).all() and (self.action_space.high == 1).all()
+        box = self.action_space
+        self._unit_box = box.shape if (box.low == -1).all() and (box.high == 1).all() else None
 
     # -------------------------------------------------------------- arguments
     @staticmethod
@@ -208,7 +207,7 @@ class _ImpactEnv(ContactEnv):
         if (
             type(action) is np.ndarray
             and action.dtype == np.float32
-            and action.shape == self._ashape
+            and action.shape == self._unit_box
         ):
             out = action.tolist()
             for i, a in enumerate(out):
