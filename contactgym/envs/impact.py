@@ -407,8 +407,10 @@ class ImpactEnv(_ImpactEnv):
     Why 10 physics steps: the controller's period stays the paper's 10 us; the plant is
     integrated on a finer grid (the thesis spec's T/6...T/10) so that the Python cost of an env
     step stays small next to the physics (issue 8's overhead ratio; 5 steps were not enough with
-    random actions). Measured against the exact model (the same controller on the exact linear
-    plant, ``models.impact``):
+    random actions). A control step costs about 1.7x the 10 us x 1 one with the baselines in the
+    loop; ``physics={"dt": 2e-6, "steps_per_control": 5}`` keeps the 10 us period at about the
+    old cost per control step. Measured against the exact model (the same controller on the
+    exact linear plant, ``models.impact``):
 
     | check (physics step x steps per period) | 1 us x 10 | 2 us x 5 | 10 us x 1 | 50 us x 1 |
     |---|---|---|---|---|
