@@ -7,6 +7,7 @@ Shared by the surface-tracking PID baseline and the teleoperation master/slave l
 
 from __future__ import annotations
 
+import math
 from collections import deque
 
 import numpy as np
@@ -44,11 +45,14 @@ class LocalSurfaceEstimator:
             None if normal0 is None else np.asarray(normal0, float) / np.linalg.norm(normal0)
         )
         self.in_contact = False
+        self.force_magnitude = 0.0
 
     def update(self, x, force):
-        """Push the current point and force; returns (unit normal or None, in_contact)."""
+        """Push the current point and force; returns (unit normal or None, in_contact). The
+        force magnitude ||f|| is kept in ``force_magnitude``."""
         f = np.asarray(force, float)
-        mag = float(np.linalg.norm(f))
+        mag = math.sqrt(f.dot(f))  # = np.linalg.norm(f) (its 1-D path, the same value)
+        self.force_magnitude = mag
         self.in_contact = mag > self.min_force
         if self.in_contact:
             n = f / mag  # (3.5)
@@ -56,7 +60,7 @@ class LocalSurfaceEstimator:
                 n = self.smoothing * self.normal + (1.0 - self.smoothing) * n
                 n = n / np.linalg.norm(n)
             self.normal = n
-        self._points.append(np.asarray(x, float).copy())
+        self._points.append(np.array(x, float))  # a copy
         return self.normal, self.in_contact
 
     @property

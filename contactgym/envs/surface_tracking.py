@@ -165,6 +165,21 @@ class Task:
         )
         return np.array([lam, dlam])
 
+    def references(self, t: float) -> tuple:
+        """(p_d, p_d', p_d'', lambda_d, lambda_d') at ``t`` as Python floats: the values of
+        :meth:`progress_ref` and :meth:`force_ref` (the same operations; math.sin/cos for
+        sine_force's np.sin/cos, equal on the scalar path; tested) without their array calls,
+        for the per-step hot path."""
+        s, ds, dds = quintic_scalar(t, self.t_f)
+        d = self.p1 - self.p0
+        if self.force_t_end is not None and t > self.force_t_end:
+            lam, dlam = self.force_mean, 0.0
+        else:
+            w = self.force_omega
+            lam = self.force_mean + self.force_amp * math.sin(w * t)
+            dlam = self.force_amp * w * math.cos(w * t)
+        return self.p0 + s * d, ds * d, dds * d, lam, dlam
+
     def desired_point(self, p):
         """The desired point on the TRUE surface for progress p (metrics and reward only)."""
         if self.progress == "x":
@@ -193,21 +208,22 @@ def _plane_task(name, point, angle_deg, travel, est_angle_deg, **kw):
     surf = Plane.from_angle(point, angle_deg)
     est = Plane.from_angle(point, est_angle_deg).normal
     p = np.asarray(point, float)
-    return Task(name, surf, p, "x", p[0], p[0] + travel, estimate=est, known_k=0.0, **kw)
+    x0 = float(p[0])
+    return Task(name, surf, p, "x", x0, x0 + travel, estimate=est, known_k=0.0, **kw)
 
 
 def _circle_task(name, center, radius, start_deg, travel_deg, est_radius, ref_start_deg=None, **kw):
     surf = Circle(np.asarray(center, float), radius)
     start = surf.point_at(start_deg)
     est = _circle_through(start, est_radius, surf.center[1], surf.center[0])
-    th0 = np.deg2rad(ref_start_deg if ref_start_deg is not None else start_deg)
+    th0 = float(np.deg2rad(ref_start_deg if ref_start_deg is not None else start_deg))
     return Task(
         name,
         surf,
         start,
         "angle",
         th0,
-        th0 + np.deg2rad(travel_deg),
+        th0 + float(np.deg2rad(travel_deg)),
         estimate=np.array([1.0 / est.radius, est.center[0] / est.radius]),
         known_k=float(surf.center[1]),
         **kw,
@@ -484,9 +500,11 @@ class SurfaceTrackingEnv(ContactEnv):
         self._estimates = []
         self._geometry = _TrueGeometry(task)
         self._log = _Log(int(task.duration / task.control_dt) + 8)
+        self._limit = self.model.torque_limit.tolist()
+        self._arm = _PlanarPose(self.model)
         self._reading = self.sensor.read()
         q, _ = self.robot.state()
-        self._tau = self.robot.torques
+        self._tau = self.robot.torques.tolist()
         self._cache_references(q, 0.0)
         self._after_step(None)
 
@@ -507,15 +525,20 @@ class SurfaceTrackingEnv(ContactEnv):
         }
 
     # ------------------------------------------------------------------ steps
+    # The hot path (once per control step) works on Python floats: the same IEEE operations as
+    # the array code, without numpy's per-call cost on 2- and 3-vectors. Numpy stays where the
+    # result depends on the implementation (dot products, whose BLAS kernels may fuse
+    # multiply-adds), so every observed and logged number is bitwise what the array code gave.
     def _apply_action(self, a):
-        self._tau = a * self.model.torque_limit
+        a0, a1, a2 = a.tolist()
+        lim = self._limit
+        self._tau = [a0 * lim[0], a1 * lim[1], a2 * lim[2]]  # a * torque_limit
         self.robot.set_torques(self._tau)
 
     def _cache_references(self, q, t):
         """One evaluation per step of what both the observation and the log use."""
-        self._x = self.model.fk(q)
-        self._progress = self.task.progress_ref(t)
-        self._force_ref = self.task.force_ref(t)
+        self._x = self._arm.pose(q.tolist())
+        self._refs = self.task.references(t)
 
     def _observe(self):
         q, dq = self.robot.state()
@@ -525,30 +548,31 @@ class SurfaceTrackingEnv(ContactEnv):
             f = self.noise.apply(f, self.bias, self.np_random)
         t = self.world.time
         self._cache_references(q, t)
+        p, dp, ddp, lam, dlam = self._refs
         return {
             "q": q,
             "dq": dq,
-            "force": np.asarray(f, float),
-            "pose": self._x,  # fresh arrays each step; the log reads them before the caller
-            "progress_ref": self._progress,
-            "force_ref": self._force_ref,
-            "time": np.array([t]),
+            "force": f,
+            "pose": np.array(self._x),  # fresh arrays each step
+            "progress_ref": np.array((p, dp, ddp)),
+            "force_ref": np.array((lam, dlam)),
+            "time": np.array((t,)),
         }
 
     def _after_step(self, obs):
         """Log the sample observed last (the true-surface errors are computed here only)."""
-        x0, x1, x2 = self._x.tolist()
-        xd0, xd1, e_p, e_phi, phi_true, phi_s = self._geometry.errors(
-            x0, x1, x2, float(self._progress[0])
-        )
+        x0, x1, x2 = self._x
+        refs = self._refs
+        xd0, xd1, e_p, e_phi, phi_true, phi_s = self._geometry.errors(x0, x1, x2, refs[0])
         r = self._reading
+        lam, lam_d, in_contact, tau = r.normal_force, refs[3], r.in_contact, self._tau
         self._log.append(
             (
-                self.world.time, x0, x1, x2, xd0, xd1, phi_true, e_p, e_phi, r.normal_force,
-                float(self._force_ref[0]), r.in_contact, phi_s, *self._tau.tolist(), r.n_points,
+                self.world.time, x0, x1, x2, xd0, xd1, phi_true, e_p, e_phi, lam, lam_d,
+                in_contact, phi_s, tau[0], tau[1], tau[2], r.n_points,
             )
         )  # fmt: skip
-        self._last = (e_p, e_phi, r.normal_force, float(self._force_ref[0]), r.in_contact, phi_s)
+        self._last = (e_p, e_phi, lam, lam_d, in_contact, phi_s)
 
     def _reward(self, obs):
         e_p, e_phi, lam, lam_d, in_contact, _ = self._last
@@ -651,6 +675,27 @@ class _Log:
         log = {k: rows[:, c].copy() for k, c in _LOG_COLUMNS.items()}
         log["in_contact"] = log["in_contact"].astype(bool)
         return log
+
+
+class _PlanarPose:
+    """:meth:`PlanarA465Model.fk` (x, y, phi) on Python floats: the same operations in the same
+    order with math.cos/sin (equal to numpy's on scalars; tested), ~6x cheaper per step."""
+
+    def __init__(self, model: PlanarA465Model):
+        self.a = model.a.tolist()
+        self.base = [float(v) for v in model.base_xyz[:2]]
+
+    def pose(self, q: list) -> list:
+        a1, a2, a3 = self.a
+        q1 = q[0]
+        q12 = q1 + q[1]
+        q123 = q12 + q[2]
+        cos, sin = math.cos, math.sin
+        return [
+            self.base[0] + a1 * cos(q1) + a2 * cos(q12) + a3 * cos(q123),
+            self.base[1] + a1 * sin(q1) + a2 * sin(q12) + a3 * sin(q123),
+            q123,
+        ]
 
 
 class _TrueGeometry:
