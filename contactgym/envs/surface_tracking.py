@@ -718,7 +718,7 @@ class _TrueGeometry:
         else:
             self.center = surf.center
             self.cx, self.cy = float(surf.center[0]), float(surf.center[1])
-            self.R = surf.radius
+            self.R = float(surf.radius)
         self.task = task
 
     def desired(self, p: float):
@@ -734,16 +734,17 @@ class _TrueGeometry:
         e_p = math.sqrt(e.dot(e))
         if self.plane:
             phi_true = self.phi_true
-            phi_s = float(self.normal @ (np.array((x0, x1)) - self.point))
+            phi_s = float(self.normal.dot(np.array((x0 - self.px, x1 - self.py))))
         else:
-            d = np.array((x0 - self.cx, x1 - self.cy))
-            dd = d.dot(d)
+            cx, cy, R = self.cx, self.cy, self.R
+            d0, d1 = x0 - cx, x1 - cy
+            d = np.array((d0, d1))
+            dd = float(d.dot(d))
             nrm = math.sqrt(dd)
-            R = self.R
-            n0 = (self.cx + R * d[0] / nrm - self.cx) / R  # grad(project(x))
-            n1 = (self.cy + R * d[1] / nrm - self.cy) / R
+            n0 = (cx + R * d0 / nrm - cx) / R  # grad(project(x))
+            n1 = (cy + R * d1 / nrm - cy) / R
             phi_true = float(np.arctan2(-n1, -n0))
-            phi_s = float((d @ d) / (2 * R) - R / 2)
+            phi_s = dd / (2 * R) - R / 2
         de = x2 - phi_true
         e_phi = float(np.arctan2(math.sin(de), math.cos(de)))  # = np.angle(np.exp(1j de))
         return xd0, xd1, e_p, e_phi, phi_true, phi_s
