@@ -233,6 +233,7 @@ class CartesianRegulationEnv(ContactEnv):
     def _build(self, options: dict) -> None:
         start, goal = self._task_points(options)
         self.setpoint = goal
+        self._setpoint = goal.tolist()
         self._force = [0.0, 0.0, 0.0]
         self._saturated = False
         # registered before the robot, so Coulomb friction joins the actuator force it re-sends
@@ -327,7 +328,8 @@ class CartesianRegulationEnv(ContactEnv):
         )
 
     def _reward(self, obs: dict) -> float:
-        e = obs["setpoint"] - obs["position"]
+        s, p = self._setpoint, self._last_position  # obs["setpoint"], obs["position"]
+        e = np.array((s[0] - p[0], s[1] - p[1], s[2] - p[2]))
         f, lim = self._force, self._limit
         u0, u1, u2 = f[0] / lim[0], f[1] / lim[1], f[2] / lim[2]
         return -math.sqrt(e.dot(e)) / 0.1 - 0.01 * ((u0 * u0 + u1 * u1) + u2 * u2)
@@ -336,7 +338,8 @@ class CartesianRegulationEnv(ContactEnv):
         return False, self.world.time >= self._time_limit
 
     def _is_success(self) -> bool:
-        e = self.setpoint - np.array(self._true_position)
+        s, p = self._setpoint, self._true_position
+        e = np.array((s[0] - p[0], s[1] - p[1], s[2] - p[2]))
         return math.sqrt(e.dot(e)) < self.success_tolerance
 
     def _episode_metrics(self, unstable: bool) -> dict:
