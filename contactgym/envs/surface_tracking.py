@@ -435,6 +435,7 @@ class SurfaceTrackingEnv(ContactEnv):
             self.noise = ForceNoise(**(force_noise or {}))
         except TypeError as e:
             raise ValueError(f"bad force_noise {force_noise!r}: {e}") from None
+        self._noisy = self.noise.active
         self.friction = float(friction)
         self.max_separation = float(max_separation)
         self.model = PlanarA465Model()
@@ -544,7 +545,7 @@ class SurfaceTrackingEnv(ContactEnv):
         q, dq = self.robot.state()
         self._reading = self.sensor.read()
         f = self._reading.force[:2]
-        if self.noise.active:
+        if self._noisy:
             f = self.noise.apply(f, self.bias, self.np_random)
         t = self.world.time
         self._cache_references(q, t)
