@@ -195,7 +195,8 @@ class SurfacePIDLocal(Policy):
         lam = est.force_magnitude  # ||f_e||
         lam_d = float(obs["force_ref"][0])
         n0, n1 = normal.tolist()
-        (J00, J01, J02), (J10, J11, J12), _ = self.model.jacobian(q).tolist()
+        ql = q.tolist()  # the model's trig on floats costs less than on numpy scalars
+        (J00, J01, J02), (J10, J11, J12), _ = self.model.jacobian(ql).tolist()
         j0, j1, j2 = n0 * J00 + n1 * J10, n0 * J01 + n1 * J11, n0 * J02 + n1 * J12  # (3.5)
         if self.int_q is None or self.recovering:
             self._preload(q, (j0, j1, j2))
@@ -204,9 +205,9 @@ class SurfacePIDLocal(Policy):
             self.progress, obs["progress_ref"], est.delayed_point, (n0, n1), g["arc_radius"]
         )
         q_d = self.q_d = safe_ik(self.model, xd, q if self.q_d is None else self.q_d)
-        dd0, dd1, dd2 = solve3(self.model.jacobian(q_d).tolist(), vd)  # q_d' = J(q_d)^-1 x_d'
-        q0, q1, q2 = q.tolist()
-        qd0, qd1, qd2 = q_d.tolist()
+        qd0, qd1, qd2 = qdl = q_d.tolist()
+        dd0, dd1, dd2 = solve3(self.model.jacobian(qdl).tolist(), vd)  # q_d' = J(q_d)^-1 x_d'
+        q0, q1, q2 = ql
         w0, w1, w2 = dq.tolist()
         e0, e1, e2 = q0 - qd0, q1 - qd1, q2 - qd2  # (3.7)
         de0, de1, de2 = w0 - dd0, w1 - dd1, w2 - dd2
