@@ -16,9 +16,11 @@ from contactgym.controllers.surface_adaptive import (
     regressor_W,
     spectral_norm_2x2,
 )
+from contactgym.controllers.surface_pid import local_desired, solve3
 from contactgym.envs.surface_tracking import (
     SurfaceTrackingEnv,
     _Log,
+    _PlanarPose,
     _TrueGeometry,
     evaluation_cases,
     random_surface_distribution,
@@ -249,6 +251,58 @@ def test_fast_paths_are_bitwise_the_reference_code():
         svd = np.linalg.norm(G, 2)
         for rho in (svd, svd * (1 + 1e-12), svd * (1 - 1e-12), 2 * svd, 0.5 * svd):
             assert gain_bounded(G, rho) == (svd <= rho)
+
+
+@pytest.mark.parametrize("scenario", ["plane60", "plane80", "circle"])
+def test_env_scalar_paths_are_bitwise_the_array_code(scenario):
+    """Task.references against progress_ref/force_ref, the observed pose against model.fk."""
+    task, m = scenario_task(scenario), PlanarA465Model()
+    rng = np.random.default_rng(11)
+    for t in np.concatenate(
+        [[0.0, task.t_f, task.t_f + 0.5], rng.uniform(0.0, task.duration, 200)]
+    ):
+        t = float(t)
+        ref = (*task.progress_ref(t).tolist(), *task.force_ref(t).tolist())
+        assert task.references(t) == ref
+        q = rng.normal(size=3)
+        assert _PlanarPose(m).pose(q.tolist()) == m.fk(q).tolist()
+
+
+def test_solve3_and_pid_local_float_law_match_the_matrix_form():
+    """solve3 against np.linalg.solve; pid_local's float path against (3.6) in matrix form."""
+    rng = np.random.default_rng(5)
+    for _ in range(200):
+        A, b = rng.normal(size=(3, 3)), rng.normal(size=3)
+        np.testing.assert_allclose(solve3(A.tolist(), b.tolist()), np.linalg.solve(A, b), rtol=1e-9)
+    with pytest.raises(np.linalg.LinAlgError):
+        solve3([[1.0, 2.0, 3.0], [2.0, 4.0, 6.0], [0.0, 1.0, 1.0]], [1.0, 0.0, 0.0])
+    env = make()
+    obs, _ = env.reset(seed=0, options={"scenario": "plane80"})
+    pol = make_baseline(env, "pid_local")
+    pol.reset(seed=0)
+    m, g = pol.model, pol.gains
+    checked = 0
+    for _ in range(60):
+        int_q, dF, q_d_prev = np.array(pol.int_q or (0.0, 0.0, 0.0)), pol.dF, pol.q_d
+        preload = pol.int_q is None
+        action = pol(obs)
+        if not preload:  # the reference (3.6)-(3.7) with the matrix projections
+            n, q, dq = pol.estimator.normal, obs["q"], obs["dq"]
+            J_phi = n @ m.jacobian(q)[:2]
+            _, Q = rank1_projections(J_phi)
+            xd, vd = local_desired("x", obs["progress_ref"], pol.estimator.delayed_point, n, 0.3)
+            q_d = m.ik(np.array(xd))
+            assert np.array_equal(q_d, pol.q_d) and q_d_prev is not None
+            dq_d = np.linalg.solve(m.jacobian(q_d), np.array(vd))
+            e, de = q - q_d, dq - dq_d
+            lam_d = obs["force_ref"][0]
+            tau = -Q @ (g["kp"] * e + g["kv"] * de + g["ki"] * int_q) - J_phi * (
+                lam_d - g["kF"] * dF
+            )
+            np.testing.assert_allclose(action, torque_to_action(tau, m.torque_limit), rtol=1e-6)
+            checked += 1
+        obs, *_ = env.step(action)
+    assert checked == 59
 
 
 @pytest.mark.parametrize("scenario", ["plane80", "circle"])
