@@ -16,11 +16,10 @@ from contactgym.controllers.surface_adaptive import (
     regressor_W,
     spectral_norm_2x2,
 )
-from contactgym.controllers.surface_pid import local_desired, solve3
+from contactgym.controllers.surface_pid import local_desired
 from contactgym.envs.surface_tracking import (
     SurfaceTrackingEnv,
     _Log,
-    _PlanarPose,
     _TrueGeometry,
     evaluation_cases,
     random_surface_distribution,
@@ -264,18 +263,19 @@ def test_env_scalar_paths_are_bitwise_the_array_code(scenario):
         t = float(t)
         ref = (*task.progress_ref(t).tolist(), *task.force_ref(t).tolist())
         assert task.references(t) == ref
-        q = rng.normal(size=3)
-        assert _PlanarPose(m).pose(q.tolist()) == m.fk(q).tolist()
+    env = make()
+    obs, _ = env.reset(seed=0, options={"scenario": scenario})
+    space = env.observation_space
+    for _ in range(5):
+        assert list(obs) == list(space.spaces) and obs in space  # the packed buffer's layout
+        assert np.array_equal(obs["pose"], m.fk(obs["q"]))
+        t = float(obs["time"][0])
+        assert tuple(obs["progress_ref"]) + tuple(obs["force_ref"]) == task.references(t)
+        obs, *_ = env.step(env.action_space.sample())
 
 
-def test_solve3_and_pid_local_float_law_match_the_matrix_form():
-    """solve3 against np.linalg.solve; pid_local's float path against (3.6) in matrix form."""
-    rng = np.random.default_rng(5)
-    for _ in range(200):
-        A, b = rng.normal(size=(3, 3)), rng.normal(size=3)
-        np.testing.assert_allclose(solve3(A.tolist(), b.tolist()), np.linalg.solve(A, b), rtol=1e-9)
-    with pytest.raises(np.linalg.LinAlgError):
-        solve3([[1.0, 2.0, 3.0], [2.0, 4.0, 6.0], [0.0, 1.0, 1.0]], [1.0, 0.0, 0.0])
+def test_pid_local_float_law_matches_the_matrix_form():
+    """pid_local's float path against (3.6)-(3.7) in matrix form with LAPACK's solve."""
     env = make()
     obs, _ = env.reset(seed=0, options={"scenario": "plane80"})
     pol = make_baseline(env, "pid_local")

@@ -24,6 +24,7 @@ import math
 
 import numpy as np
 
+from ..models.small import solve3
 from .base import Policy, torque_to_action
 from .free_motion import FreeMotionLaw
 from .local_surface import LocalSurfaceEstimator
@@ -82,25 +83,6 @@ def local_desired(progress, ref, point, normal, arc_radius):
     return (p0 + ta0 * err, p1 + ta1 * err, phi_d), (ta0 * r1, ta1 * r1, 0.0)
 
 
-def solve3(A, b):
-    """x with A x = b for a 3x3 ``A`` (nested sequences) and a 3-sequence ``b``, by the adjugate
-    (Cramer's rule) on floats: ~1 us against ~8 us for np.linalg.solve on 3x3 (equal up to
-    rounding: the two differ by a few ulp). Raises LinAlgError for a singular A."""
-    (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = A
-    b0, b1, b2 = b
-    c00 = a11 * a22 - a12 * a21
-    c01 = a12 * a20 - a10 * a22
-    c02 = a10 * a21 - a11 * a20
-    det = a00 * c00 + a01 * c01 + a02 * c02
-    if det == 0.0 or not math.isfinite(det):
-        raise np.linalg.LinAlgError("Singular matrix")
-    return (
-        (c00 * b0 + (a02 * a21 - a01 * a22) * b1 + (a01 * a12 - a02 * a11) * b2) / det,
-        (c01 * b0 + (a00 * a22 - a02 * a20) * b1 + (a02 * a10 - a00 * a12) * b2) / det,
-        (c02 * b0 + (a01 * a20 - a00 * a21) * b1 + (a00 * a11 - a01 * a10) * b2) / det,
-    )
-
-
 def _axes(gain) -> tuple:
     """A scalar or per-joint gain as three floats."""
     if isinstance(gain, float):
@@ -122,7 +104,8 @@ class SurfacePIDLocal(Policy):
 
     The contact path runs on Python floats (3-vectors as tuples): the projection Q = I - J^+ J
     acts as Q v = v - J_phi^T (J_phi v)/(J_phi J_phi^T) and J(q_d)^-1 v_d comes from
-    :func:`solve3`, the same law as the matrix form up to rounding (a few ulp).
+    :func:`~contactgym.models.small.solve3`, the same law as the matrix form up to rounding (a
+    few ulp).
     """
 
     default_gains = {
@@ -206,7 +189,7 @@ class SurfacePIDLocal(Policy):
         )
         q_d = self.q_d = safe_ik(self.model, xd, q if self.q_d is None else self.q_d)
         qd0, qd1, qd2 = qdl = q_d.tolist()
-        dd0, dd1, dd2 = solve3(self.model.jacobian(qdl).tolist(), vd)  # q_d' = J(q_d)^-1 x_d'
+        dd0, dd1, dd2 = solve3(self.model.jacobian(qdl), vd).tolist()  # q_d' = J(q_d)^-1 x_d'
         q0, q1, q2 = ql
         w0, w1, w2 = dq.tolist()
         e0, e1, e2 = q0 - qd0, q1 - qd1, q2 - qd2  # (3.7)

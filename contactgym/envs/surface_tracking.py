@@ -504,7 +504,6 @@ class SurfaceTrackingEnv(ContactEnv):
         self._geometry = _TrueGeometry(task)
         self._log = _Log(int(task.duration / task.control_dt) + 8)
         self._limit = self.model.torque_limit.tolist()
-        self._arm = _PlanarPose(self.model)
         self._reading = self.sensor.read()
         q, _ = self.robot.state()
         self._tau = self.robot.torques.tolist()
@@ -540,7 +539,7 @@ class SurfaceTrackingEnv(ContactEnv):
 
     def _cache_references(self, q, t):
         """One evaluation per step of what both the observation and the log use."""
-        self._x = self._arm.pose(q.tolist())
+        self._x = self.model.fk(q).tolist()
         self._refs = self.task.references(t)
 
     def _observe(self):
@@ -549,18 +548,17 @@ class SurfaceTrackingEnv(ContactEnv):
         f = self._reading.force[:2]
         if self._noisy:
             f = self.noise.apply(f, self.bias, self.np_random)
+        f0, f1 = f.tolist()
         t = self.world.time
         self._cache_references(q, t)
-        p, dp, ddp, lam, dlam = self._refs
-        return {
-            "q": q,
-            "dq": dq,
-            "force": f,
-            "pose": np.array(self._x),  # fresh arrays each step
-            "progress_ref": np.array((p, dp, ddp)),
-            "force_ref": np.array((lam, dlam)),
-            "time": np.array((t,)),
-        }
+        x, (p, dp, ddp, lam, dlam) = self._x, self._refs
+        q0, q1, q2 = q.tolist()
+        w0, w1, w2 = dq.tolist()
+        # one fresh buffer per step, the Dict entries are views into it (ContactEnv._pack), in
+        # the space's key order: dq, force, force_ref, pose, progress_ref, q, time
+        return self._pack(
+            np.array((w0, w1, w2, f0, f1, lam, dlam, x[0], x[1], x[2], p, dp, ddp, q0, q1, q2, t))
+        )
 
     def _after_step(self, obs):
         """Log the sample observed last (the true-surface errors are computed here only)."""
@@ -678,27 +676,6 @@ class _Log:
         log = {k: rows[:, c].copy() for k, c in _LOG_COLUMNS.items()}
         log["in_contact"] = log["in_contact"].astype(bool)
         return log
-
-
-class _PlanarPose:
-    """:meth:`PlanarA465Model.fk` (x, y, phi) on Python floats: the same operations in the same
-    order with math.cos/sin (equal to numpy's on scalars; tested), ~6x cheaper per step."""
-
-    def __init__(self, model: PlanarA465Model):
-        self.a = model.a.tolist()
-        self.base = [float(v) for v in model.base_xyz[:2]]
-
-    def pose(self, q: list) -> list:
-        a1, a2, a3 = self.a
-        q1 = q[0]
-        q12 = q1 + q[1]
-        q123 = q12 + q[2]
-        cos, sin = math.cos, math.sin
-        return [
-            self.base[0] + a1 * cos(q1) + a2 * cos(q12) + a3 * cos(q123),
-            self.base[1] + a1 * sin(q1) + a2 * sin(q12) + a3 * sin(q123),
-            q123,
-        ]
 
 
 class _TrueGeometry:
