@@ -171,6 +171,7 @@ class CartesianRegulationEnv(ContactEnv):
         self._limit = self.force_limit.tolist()
         self._coulomb_gain = -self.coulomb_scale * m.coulomb  # -F_c (scaled), see coulomb_friction
         self._coulomb_velocity = m.coulomb_velocity
+        self._coulomb_gains = self._coulomb_gain.tolist()
         self._time_limit = self.duration - 1e-9
 
     # ------------------------------------------------------------------ options
@@ -265,9 +266,9 @@ class CartesianRegulationEnv(ContactEnv):
             dq = self.robot.state()[1]
         else:
             self._dq = None
-        friction = (self._coulomb_gain * np.tanh(dq / self._coulomb_velocity)).tolist()
-        f = self._force
-        self.robot.set_torques((f[0] + friction[0], f[1] + friction[1], f[2] + friction[2]))
+        th0, th1, th2 = np.tanh(dq / self._coulomb_velocity).tolist()
+        g, f = self._coulomb_gains, self._force
+        self.robot.set_torques((f[0] + g[0] * th0, f[1] + g[1] * th1, f[2] + g[2] * th2))
 
     def _apply_action(self, action: np.ndarray) -> None:
         a = action.tolist()
@@ -307,16 +308,17 @@ class CartesianRegulationEnv(ContactEnv):
             self._observed_at = steps
         # J = I for DRILL-BOT: the tip velocity is the joint velocity
         self._true_position, self._true_velocity = self._fk(ql), dq.tolist()
-        # obs gets fresh arrays: dq itself is kept for the next pre-step callback
-        self._obs_velocity = (
+        v = self._obs_velocity = (
             self._true_velocity if self.velocity_source == "exact" else self._velocity
         )
-        return {
-            "position": np.array(position),
-            "velocity": np.array(self._obs_velocity),
-            "setpoint": self.setpoint.copy(),
-            "time": np.array([self.world.time]),
-        }
+        s = self._setpoint
+        # one fresh buffer per step, the Dict entries are views into it (ContactEnv._pack), in the
+        # space's key order: position, setpoint, time, velocity (dq is kept for the callback)
+        return self._pack(
+            np.array(
+                (*position, s[0], s[1], s[2], self.world.time, v[0], v[1], v[2]),
+            )
+        )
 
     def _after_step(self, obs: dict) -> None:
         self._rows.append(
