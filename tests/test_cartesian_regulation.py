@@ -93,15 +93,12 @@ def test_registered_baselines():
 
 def test_robot_feels_the_documented_mass_friction_and_gravity():
     """Oracle: per physics step m dv/dt = F_actuator - D v - F_c tanh(v / v_s) - m_z g0 e_z
-    exactly, with the masses, viscous D (URDF) and Coulomb (env pre-step) of the table (one
-    physics step per env step here, at the default physics dt)."""
-    env = CartesianRegulationEnv(
-        velocity="exact", encoder_resolution=None, duration=0.1, physics={"steps_per_control": 1}
-    )
+    exactly, with the masses, viscous D (URDF) and Coulomb (env pre-step) of the table."""
+    env = CartesianRegulationEnv(velocity="exact", encoder_resolution=None, duration=0.1)
     obs, _ = env.reset(options={"start": [0.0, 0.0, 0.0], "setpoint": [0.1, 0.1, 0.1]})
     a = np.array([0.05, -0.03, 0.0], dtype=np.float32)
     v = [obs["velocity"]]
-    for _ in range(round(0.1 / env.settings.dt)):
+    for _ in range(100):
         obs, *_ = env.step(a)
         v.append(obs["velocity"])
     v = np.array(v)

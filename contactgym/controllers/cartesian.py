@@ -13,8 +13,7 @@ evaluates the same law axis by axis on Python floats, in the generic path's orde
 operations, so its torques are bitwise those of ``jacobian_transpose_torque`` (tested) at a
 fraction of the cost; any other model takes the generic path.
 
-Gains (how they were chosen; the figures below are from the env's default physics, 0.5 ms physics
-steps under the 1 ms control period):
+Gains (how they were chosen):
 
 * ``pd`` / ``pascal`` (equal gains): K_p = m w^2, K_v = 2 m w per axis with the axis masses
   m = (20, 8, 3) kg and w = 30 rad/s: critically damped linearisation, a 0.3 s settling to 0.1 mm
@@ -26,19 +25,19 @@ steps under the 1 ms control period):
   K_p^Pascal l_p psi(0.1/l_p) = K_p^PD 0.1 (the spec's K_p^PD |x~_0| = 2^{1/(2j)} K_p^Pascal, exact
   to 0.4 % at this saturation); K_v and the velocity unit are PD's. 3 cm is the smallest unit on
   the grid {1, 2, 3, 5, 10} cm for which the peak force of every j in {1, 2, 3} stays the t = 0
-  force, i.e. equal to PD's: with 1 cm the saturated law overshoots and peaks later at 2283 N
+  force, i.e. equal to PD's: with 1 cm the saturated law overshoots and peaks later at 2238 N
   (j = 1), and larger units saturate less and lose part of the gain (L2 15.06 mm at 10 cm vs
-  14.09 mm at 3 cm, j = 1, 5 s run of the largest step).
+  14.07 mm at 3 cm, j = 1, 5 s run of the largest step).
 * ``pd_tuned`` / ``pascal_peak_tuned``: the same force budgets, each law with its own K_v
   multiplier picked from a 13-point grid (0.4 ... 1.6 x the critical K_v) for the least L2 on the
   largest step (5 s run), so both get the same tuning effort (``tune_damping`` reproduces the
-  choice): 0.5 for PD (13.80 mm), 0.7 for Pascal (13.72 mm); Pascal at 0.4-0.5 exceeds PD's
+  choice): 0.5 for PD (13.77 mm), 0.7 for Pascal (13.67 mm); Pascal at 0.4-0.5 exceeds PD's
   peak force and is excluded.
 
 Friction compensation mismatch (spec A18, env ``coulomb_scale``): under-compensation is harmless
 (it adds damping); over-compensating the smoothed Coulomb term by 25 % (true Coulomb 0.8 x the
 model) gives a near-zero-speed negative damping 0.2 F_c / v_s = (1000, 800, 600) N s/m that beats
-K_v + D = (1220, 495, 190) N s/m on y and z: a limit cycle of 0.07 mm (y) and 0.18 mm (z)
+K_v + D = (1220, 495, 190) N s/m on y and z: a limit cycle of 0.07 mm (y) and 0.17 mm (z)
 amplitude, with exact or filtered velocity alike, so the 0.1 mm target is not held there.
 """
 

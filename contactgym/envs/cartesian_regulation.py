@@ -60,22 +60,19 @@ nominal model: the spec's optional +-20 % mismatch, A18). ``encoder_resolution=N
 quantisation off.
 
 ## Physics
-PyBullet, physics step dt = 0.5 ms, two physics steps per control step (the control period
-T_s = 1 ms of spec A14, the action held over both; the plant integrated on a finer grid than the
-controller, spec section 0), 10 solver iterations, gravity (0, 0, -9.81). The URDF is generated
-from the DRILL-BOT table: effective axis masses diag(20, 8, 3) kg (carriages 12, 5, 3 kg),
-viscous friction diag(20, 15, 10) N s/m as the URDF joint damping (applied by PyBullet as
--D q'). The smoothed Coulomb friction -diag(5, 4, 3) tanh(q'/0.001) N is not in the URDF: the env
-adds it to the actuator force in a World pre-step callback, registered before the robot's own
-torque callback, so it is evaluated from the joint velocity at the start of every physics step
-(for the first physics step of a control step, the joint state read for the last observation,
-which is still current unless the simulator's state is changed behind the env's back; for the
-second, the state queried then). No contact: the robot moves in free space (the joint limits at
-+-0.5 m are never reached from the workspace).
+PyBullet, dt = 1 ms, one physics step per control step (T_s = 1 ms, spec A14), 10 solver
+iterations, gravity (0, 0, -9.81). The URDF is generated from the DRILL-BOT table: effective axis
+masses diag(20, 8, 3) kg (carriages 12, 5, 3 kg), viscous friction diag(20, 15, 10) N s/m as the
+URDF joint damping (applied by PyBullet as -D q'). The smoothed Coulomb friction
+-diag(5, 4, 3) tanh(q'/0.001) N is not in the URDF: the env adds it to the actuator force in a
+World pre-step callback, registered before the robot's own torque callback, so it is evaluated
+from the joint velocity at the start of every physics step (for the first physics step of a
+control step, the joint state read for the last observation, which is still current unless the
+simulator's state is changed behind the env's back). No contact:
+the robot moves in free space (the joint limits at +-0.5 m are never reached from the workspace).
 
 ## Version History
-* v0: initial version (the physics step went from 1 ms, one per control step, to 0.5 ms, two per
-  control step, with the control period unchanged at 1 ms; the L2 figures moved by < 0.1 mm).
+* v0: initial version.
 """
 
 from __future__ import annotations
@@ -103,7 +100,7 @@ _PD = "contactgym.controllers.cartesian"
 class CartesianRegulationEnv(ContactEnv):
     __doc__ = __doc__
 
-    physics = PhysicsSettings(dt=5e-4, steps_per_control=2, gravity=(0.0, 0.0, -9.81))
+    physics = PhysicsSettings(dt=1e-3, steps_per_control=1, gravity=(0.0, 0.0, -9.81))
     baselines = {
         "pd": f"{_PD}:make_pd",
         "pascal": f"{_PD}:make_pascal",
