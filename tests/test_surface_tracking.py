@@ -16,6 +16,7 @@ from contactgym.controllers.surface_adaptive import (
     regressor_W,
     spectral_norm_2x2,
 )
+from contactgym.controllers.surface_pid import local_desired
 from contactgym.envs.surface_tracking import (
     SurfaceTrackingEnv,
     _Log,
@@ -249,6 +250,59 @@ def test_fast_paths_are_bitwise_the_reference_code():
         svd = np.linalg.norm(G, 2)
         for rho in (svd, svd * (1 + 1e-12), svd * (1 - 1e-12), 2 * svd, 0.5 * svd):
             assert gain_bounded(G, rho) == (svd <= rho)
+
+
+@pytest.mark.parametrize("scenario", ["plane60", "plane80", "circle"])
+def test_env_scalar_paths_are_bitwise_the_array_code(scenario):
+    """Task.references against progress_ref/force_ref, the observed pose against model.fk."""
+    task, m = scenario_task(scenario), PlanarA465Model()
+    rng = np.random.default_rng(11)
+    for t in np.concatenate(
+        [[0.0, task.t_f, task.t_f + 0.5], rng.uniform(0.0, task.duration, 200)]
+    ):
+        t = float(t)
+        ref = (*task.progress_ref(t).tolist(), *task.force_ref(t).tolist())
+        assert task.references(t) == ref
+    env = make()
+    obs, _ = env.reset(seed=0, options={"scenario": scenario})
+    space = env.observation_space
+    for _ in range(5):
+        assert list(obs) == list(space.spaces) and obs in space  # the packed buffer's layout
+        assert np.array_equal(obs["pose"], m.fk(obs["q"]))
+        t = float(obs["time"][0])
+        assert tuple(obs["progress_ref"]) + tuple(obs["force_ref"]) == task.references(t)
+        obs, *_ = env.step(env.action_space.sample())
+
+
+def test_pid_local_float_law_matches_the_matrix_form():
+    """pid_local's float path against (3.6)-(3.7) in matrix form with LAPACK's solve."""
+    env = make()
+    obs, _ = env.reset(seed=0, options={"scenario": "plane80"})
+    pol = make_baseline(env, "pid_local")
+    pol.reset(seed=0)
+    m, g = pol.model, pol.gains
+    checked = 0
+    for _ in range(60):
+        int_q, dF, q_d_prev = np.array(pol.int_q or (0.0, 0.0, 0.0)), pol.dF, pol.q_d
+        preload = pol.int_q is None
+        action = pol(obs)
+        if not preload:  # the reference (3.6)-(3.7) with the matrix projections
+            n, q, dq = pol.estimator.normal, obs["q"], obs["dq"]
+            J_phi = n @ m.jacobian(q)[:2]
+            _, Q = rank1_projections(J_phi)
+            xd, vd = local_desired("x", obs["progress_ref"], pol.estimator.delayed_point, n, 0.3)
+            q_d = m.ik(np.array(xd))
+            assert np.array_equal(q_d, pol.q_d) and q_d_prev is not None
+            dq_d = np.linalg.solve(m.jacobian(q_d), np.array(vd))
+            e, de = q - q_d, dq - dq_d
+            lam_d = obs["force_ref"][0]
+            tau = -Q @ (g["kp"] * e + g["kv"] * de + g["ki"] * int_q) - J_phi * (
+                lam_d - g["kF"] * dF
+            )
+            np.testing.assert_allclose(action, torque_to_action(tau, m.torque_limit), rtol=1e-6)
+            checked += 1
+        obs, *_ = env.step(action)
+    assert checked == 59
 
 
 @pytest.mark.parametrize("scenario", ["plane80", "circle"])

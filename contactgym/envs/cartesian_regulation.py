@@ -168,6 +168,7 @@ class CartesianRegulationEnv(ContactEnv):
         self._limit = self.force_limit.tolist()
         self._coulomb_gain = -self.coulomb_scale * m.coulomb  # -F_c (scaled), see coulomb_friction
         self._coulomb_velocity = m.coulomb_velocity
+        self._coulomb_gains = self._coulomb_gain.tolist()
         self._time_limit = self.duration - 1e-9
 
     # ------------------------------------------------------------------ options
@@ -233,6 +234,7 @@ class CartesianRegulationEnv(ContactEnv):
     def _build(self, options: dict) -> None:
         start, goal = self._task_points(options)
         self.setpoint = goal
+        self._setpoint = goal.tolist()
         self._force = [0.0, 0.0, 0.0]
         self._saturated = False
         # registered before the robot, so Coulomb friction joins the actuator force it re-sends
@@ -261,9 +263,9 @@ class CartesianRegulationEnv(ContactEnv):
             dq = self.robot.state()[1]
         else:
             self._dq = None
-        friction = (self._coulomb_gain * np.tanh(dq / self._coulomb_velocity)).tolist()
-        f = self._force
-        self.robot.set_torques((f[0] + friction[0], f[1] + friction[1], f[2] + friction[2]))
+        th0, th1, th2 = np.tanh(dq / self._coulomb_velocity).tolist()
+        g, f = self._coulomb_gains, self._force
+        self.robot.set_torques((f[0] + g[0] * th0, f[1] + g[1] * th1, f[2] + g[2] * th2))
 
     def _apply_action(self, action: np.ndarray) -> None:
         a = action.tolist()
@@ -303,16 +305,17 @@ class CartesianRegulationEnv(ContactEnv):
             self._observed_at = steps
         # J = I for DRILL-BOT: the tip velocity is the joint velocity
         self._true_position, self._true_velocity = self._fk(ql), dq.tolist()
-        # obs gets fresh arrays: dq itself is kept for the next pre-step callback
-        self._obs_velocity = (
+        v = self._obs_velocity = (
             self._true_velocity if self.velocity_source == "exact" else self._velocity
         )
-        return {
-            "position": np.array(position),
-            "velocity": np.array(self._obs_velocity),
-            "setpoint": self.setpoint.copy(),
-            "time": np.array([self.world.time]),
-        }
+        s = self._setpoint
+        # one fresh buffer per step, the Dict entries are views into it (ContactEnv._pack), in the
+        # space's key order: position, setpoint, time, velocity (dq is kept for the callback)
+        return self._pack(
+            np.array(
+                (*position, s[0], s[1], s[2], self.world.time, v[0], v[1], v[2]),
+            )
+        )
 
     def _after_step(self, obs: dict) -> None:
         self._rows.append(
@@ -327,7 +330,8 @@ class CartesianRegulationEnv(ContactEnv):
         )
 
     def _reward(self, obs: dict) -> float:
-        e = obs["setpoint"] - obs["position"]
+        s, p = self._setpoint, self._last_position  # obs["setpoint"], obs["position"]
+        e = np.array((s[0] - p[0], s[1] - p[1], s[2] - p[2]))
         f, lim = self._force, self._limit
         u0, u1, u2 = f[0] / lim[0], f[1] / lim[1], f[2] / lim[2]
         return -math.sqrt(e.dot(e)) / 0.1 - 0.01 * ((u0 * u0 + u1 * u1) + u2 * u2)
@@ -336,7 +340,8 @@ class CartesianRegulationEnv(ContactEnv):
         return False, self.world.time >= self._time_limit
 
     def _is_success(self) -> bool:
-        e = self.setpoint - np.array(self._true_position)
+        s, p = self._setpoint, self._true_position
+        e = np.array((s[0] - p[0], s[1] - p[1], s[2] - p[2]))
         return math.sqrt(e.dot(e)) < self.success_tolerance
 
     def _episode_metrics(self, unstable: bool) -> dict:

@@ -93,8 +93,9 @@ the surface body (the tip's is 1, PyBullet multiplies them); ``force_noise`` a d
 ``scenario`` and ``surface`` (above).
 
 ## Physics
-PyBullet, rigid contact (no contact stiffness, Bullet's 1e-5 m slop), physics step dt = 1 ms,
-the control period T of the scenario is an integer number of physics steps (3 or 4, torque held),
+PyBullet, rigid contact (no contact stiffness, Bullet's 1e-5 m slop), physics step dt = 0.5 ms,
+the control period T of the scenario is an integer number of physics steps (6 or 8, torque held:
+the plant on a grid of T/6 or T/8, spec section 0; a ``physics`` dt must divide T),
 10 solver iterations, gravity (0, -9.81, 0), restitution 0, link damping zeroed, URDF joint
 damping (2.6, 2.5, 1.5) N m s/rad; the rigid arm (no motor model). The surface body is offset by
 the tip radius, so phi(tip centre) = 0 at contact. A circle is built as a ball whose equator
@@ -105,7 +106,8 @@ the summed normal force of ``getContactPoints`` (the force the tip feels, checke
 the observed ``force`` is the total contact force (normal + friction) plus the sensor noise.
 
 ## Version History
-- v0: initial release.
+- v0: initial release (the physics step went from 1 ms to 0.5 ms with the control periods
+  unchanged; the thesis runs' maximum errors and overshoots moved by < 2 %).
 """
 
 from __future__ import annotations
@@ -165,6 +167,21 @@ class Task:
         )
         return np.array([lam, dlam])
 
+    def references(self, t: float) -> tuple:
+        """(p_d, p_d', p_d'', lambda_d, lambda_d') at ``t`` as Python floats: the values of
+        :meth:`progress_ref` and :meth:`force_ref` (the same operations; math.sin/cos for
+        sine_force's np.sin/cos, equal on the scalar path; tested) without their array calls,
+        for the per-step hot path."""
+        s, ds, dds = quintic_scalar(t, self.t_f)
+        d = self.p1 - self.p0
+        if self.force_t_end is not None and t > self.force_t_end:
+            lam, dlam = self.force_mean, 0.0
+        else:
+            w = self.force_omega
+            lam = self.force_mean + self.force_amp * math.sin(w * t)
+            dlam = self.force_amp * w * math.cos(w * t)
+        return self.p0 + s * d, ds * d, dds * d, lam, dlam
+
     def desired_point(self, p):
         """The desired point on the TRUE surface for progress p (metrics and reward only)."""
         if self.progress == "x":
@@ -193,21 +210,22 @@ def _plane_task(name, point, angle_deg, travel, est_angle_deg, **kw):
     surf = Plane.from_angle(point, angle_deg)
     est = Plane.from_angle(point, est_angle_deg).normal
     p = np.asarray(point, float)
-    return Task(name, surf, p, "x", p[0], p[0] + travel, estimate=est, known_k=0.0, **kw)
+    x0 = float(p[0])
+    return Task(name, surf, p, "x", x0, x0 + travel, estimate=est, known_k=0.0, **kw)
 
 
 def _circle_task(name, center, radius, start_deg, travel_deg, est_radius, ref_start_deg=None, **kw):
     surf = Circle(np.asarray(center, float), radius)
     start = surf.point_at(start_deg)
     est = _circle_through(start, est_radius, surf.center[1], surf.center[0])
-    th0 = np.deg2rad(ref_start_deg if ref_start_deg is not None else start_deg)
+    th0 = float(np.deg2rad(ref_start_deg if ref_start_deg is not None else start_deg))
     return Task(
         name,
         surf,
         start,
         "angle",
         th0,
-        th0 + np.deg2rad(travel_deg),
+        th0 + float(np.deg2rad(travel_deg)),
         estimate=np.array([1.0 / est.radius, est.center[0] / est.radius]),
         known_k=float(surf.center[1]),
         **kw,
@@ -389,7 +407,7 @@ def task_from_surface(d: dict) -> Task:
 class SurfaceTrackingEnv(ContactEnv):
     __doc__ = __doc__
 
-    physics = PhysicsSettings(dt=1e-3, steps_per_control=3, gravity=(0.0, -9.81, 0.0))
+    physics = PhysicsSettings(dt=5e-4, steps_per_control=6, gravity=(0.0, -9.81, 0.0))
     baselines = {
         "pid_local": "contactgym.controllers.surface_pid:make_pid_local",
         "adaptive": "contactgym.controllers.surface_adaptive:make_adaptive",
@@ -419,6 +437,7 @@ class SurfaceTrackingEnv(ContactEnv):
             self.noise = ForceNoise(**(force_noise or {}))
         except TypeError as e:
             raise ValueError(f"bad force_noise {force_noise!r}: {e}") from None
+        self._noisy = self.noise.active
         self.friction = float(friction)
         self.max_separation = float(max_separation)
         self.model = PlanarA465Model()
@@ -484,9 +503,10 @@ class SurfaceTrackingEnv(ContactEnv):
         self._estimates = []
         self._geometry = _TrueGeometry(task)
         self._log = _Log(int(task.duration / task.control_dt) + 8)
+        self._limit = self.model.torque_limit.tolist()
         self._reading = self.sensor.read()
         q, _ = self.robot.state()
-        self._tau = self.robot.torques
+        self._tau = self.robot.torques.tolist()
         self._cache_references(q, 0.0)
         self._after_step(None)
 
@@ -507,48 +527,53 @@ class SurfaceTrackingEnv(ContactEnv):
         }
 
     # ------------------------------------------------------------------ steps
+    # The hot path (once per control step) works on Python floats: the same IEEE operations as
+    # the array code, without numpy's per-call cost on 2- and 3-vectors. Numpy stays where the
+    # result depends on the implementation (dot products, whose BLAS kernels may fuse
+    # multiply-adds), so every observed and logged number is bitwise what the array code gave.
     def _apply_action(self, a):
-        self._tau = a * self.model.torque_limit
+        a0, a1, a2 = a.tolist()
+        lim = self._limit
+        self._tau = [a0 * lim[0], a1 * lim[1], a2 * lim[2]]  # a * torque_limit
         self.robot.set_torques(self._tau)
 
     def _cache_references(self, q, t):
         """One evaluation per step of what both the observation and the log use."""
-        self._x = self.model.fk(q)
-        self._progress = self.task.progress_ref(t)
-        self._force_ref = self.task.force_ref(t)
+        self._x = self.model.fk(q).tolist()
+        self._refs = self.task.references(t)
 
     def _observe(self):
         q, dq = self.robot.state()
         self._reading = self.sensor.read()
         f = self._reading.force[:2]
-        if self.noise.active:
+        if self._noisy:
             f = self.noise.apply(f, self.bias, self.np_random)
+        f0, f1 = f.tolist()
         t = self.world.time
         self._cache_references(q, t)
-        return {
-            "q": q,
-            "dq": dq,
-            "force": np.asarray(f, float),
-            "pose": self._x,  # fresh arrays each step; the log reads them before the caller
-            "progress_ref": self._progress,
-            "force_ref": self._force_ref,
-            "time": np.array([t]),
-        }
+        x, (p, dp, ddp, lam, dlam) = self._x, self._refs
+        q0, q1, q2 = q.tolist()
+        w0, w1, w2 = dq.tolist()
+        # one fresh buffer per step, the Dict entries are views into it (ContactEnv._pack), in
+        # the space's key order: dq, force, force_ref, pose, progress_ref, q, time
+        return self._pack(
+            np.array((w0, w1, w2, f0, f1, lam, dlam, x[0], x[1], x[2], p, dp, ddp, q0, q1, q2, t))
+        )
 
     def _after_step(self, obs):
         """Log the sample observed last (the true-surface errors are computed here only)."""
-        x0, x1, x2 = self._x.tolist()
-        xd0, xd1, e_p, e_phi, phi_true, phi_s = self._geometry.errors(
-            x0, x1, x2, float(self._progress[0])
-        )
+        x0, x1, x2 = self._x
+        refs = self._refs
+        xd0, xd1, e_p, e_phi, phi_true, phi_s = self._geometry.errors(x0, x1, x2, refs[0])
         r = self._reading
+        lam, lam_d, in_contact, tau = r.normal_force, refs[3], r.in_contact, self._tau
         self._log.append(
             (
-                self.world.time, x0, x1, x2, xd0, xd1, phi_true, e_p, e_phi, r.normal_force,
-                float(self._force_ref[0]), r.in_contact, phi_s, *self._tau.tolist(), r.n_points,
+                self.world.time, x0, x1, x2, xd0, xd1, phi_true, e_p, e_phi, lam, lam_d,
+                in_contact, phi_s, tau[0], tau[1], tau[2], r.n_points,
             )
         )  # fmt: skip
-        self._last = (e_p, e_phi, r.normal_force, float(self._force_ref[0]), r.in_contact, phi_s)
+        self._last = (e_p, e_phi, lam, lam_d, in_contact, phi_s)
 
     def _reward(self, obs):
         e_p, e_phi, lam, lam_d, in_contact, _ = self._last
@@ -673,7 +698,7 @@ class _TrueGeometry:
         else:
             self.center = surf.center
             self.cx, self.cy = float(surf.center[0]), float(surf.center[1])
-            self.R = surf.radius
+            self.R = float(surf.radius)
         self.task = task
 
     def desired(self, p: float):
@@ -689,16 +714,17 @@ class _TrueGeometry:
         e_p = math.sqrt(e.dot(e))
         if self.plane:
             phi_true = self.phi_true
-            phi_s = float(self.normal @ (np.array((x0, x1)) - self.point))
+            phi_s = float(self.normal.dot(np.array((x0 - self.px, x1 - self.py))))
         else:
-            d = np.array((x0 - self.cx, x1 - self.cy))
-            dd = d.dot(d)
+            cx, cy, R = self.cx, self.cy, self.R
+            d0, d1 = x0 - cx, x1 - cy
+            d = np.array((d0, d1))
+            dd = float(d.dot(d))
             nrm = math.sqrt(dd)
-            R = self.R
-            n0 = (self.cx + R * d[0] / nrm - self.cx) / R  # grad(project(x))
-            n1 = (self.cy + R * d[1] / nrm - self.cy) / R
+            n0 = (cx + R * d0 / nrm - cx) / R  # grad(project(x))
+            n1 = (cy + R * d1 / nrm - cy) / R
             phi_true = float(np.arctan2(-n1, -n0))
-            phi_s = float((d @ d) / (2 * R) - R / 2)
+            phi_s = dd / (2 * R) - R / 2
         de = x2 - phi_true
         e_phi = float(np.arctan2(math.sin(de), math.cos(de)))  # = np.angle(np.exp(1j de))
         return xd0, xd1, e_p, e_phi, phi_true, phi_s
