@@ -92,8 +92,11 @@ def test_registered_baselines():
 
 
 def test_robot_feels_the_documented_mass_friction_and_gravity():
-    """Oracle: per physics step m dv/dt = F_actuator - D v - F_c tanh(v / v_s) - m_z g0 e_z
-    exactly, with the masses, viscous D (URDF) and Coulomb (env pre-step) of the table."""
+    """Oracle: per physics step m dv/dt = F_actuator - D v - F_c tanh(v_k / v_s) - m_z g0 e_z
+    exactly, with the masses, viscous D (URDF, acting every physics step) and the Coulomb
+    friction of the table at the control instant's velocity v_k (held over the period's n
+    physics steps): over a period v_{k+1} = r^n v_k + (1 - r^n)/(1 - r) dt c / m with
+    r = 1 - dt D / m and c the held forcing."""
     env = CartesianRegulationEnv(velocity="exact", encoder_resolution=None, duration=0.1)
     obs, _ = env.reset(options={"start": [0.0, 0.0, 0.0], "setpoint": [0.1, 0.1, 0.1]})
     a = np.array([0.05, -0.03, 0.0], dtype=np.float32)
@@ -104,11 +107,11 @@ def test_robot_feels_the_documented_mass_friction_and_gravity():
     v = np.array(v)
     m = env.model
     F = a.astype(float) * m.torque_limit
-    predicted = (
-        F - np.diag(m.D) * v[:-1] - m.coulomb * np.tanh(v[:-1] / m.coulomb_velocity)
-    ) / np.diag(m.M) - np.array([0.0, 0.0, G0])
-    measured = np.diff(v, axis=0) / env.settings.dt
-    np.testing.assert_allclose(measured, predicted, rtol=0, atol=1e-9)
+    dt, n, mass = env.settings.dt, env.settings.steps_per_control, np.diag(m.M)
+    held = F - m.coulomb * np.tanh(v[:-1] / m.coulomb_velocity) - mass * np.array([0, 0, G0])
+    r = 1.0 - dt * np.diag(m.D) / mass
+    predicted = r**n * v[:-1] + (1.0 - r**n) / (1.0 - r) * dt * held / mass
+    np.testing.assert_allclose(v[1:], predicted, rtol=0, atol=1e-9)
     assert np.all(np.abs(v[-1]) > 0.5)  # the check covered the sliding regime too
     env.close()
 
@@ -295,20 +298,27 @@ def test_mutating_the_observation_does_not_touch_the_physics():
     np.testing.assert_array_equal(runs[0], runs[1])
 
 
-def test_coulomb_friction_uses_the_joint_velocity_of_every_physics_step():
-    """The pre-step callback reuses the state _observe read only while it is current: two
-    physics steps per control step must give bitwise the physics of one (holding the action)."""
+def test_coulomb_friction_is_held_over_the_control_period():
+    """Coulomb friction joins the actuator force at the control instant, from the joint velocity
+    the last observation read, and is held with it over the period's physics steps (what is
+    sent before each of them), while the velocity itself changes within the period."""
+    env = CartesianRegulationEnv(velocity="exact", duration=0.05)
+    assert env.settings.steps_per_control > 1
+    env.reset(options={"start": [0.0, 0.0, 0.0], "setpoint": [0.1, 0.1, 0.1]})
+    sent = []
+    env.world.add_pre_step(lambda: sent.append(env.robot.torques))  # after the robot's send
     a = np.array([0.02, -0.01, 0.005], dtype=np.float32)
-    options = {"start": [0.0, 0.0, 0.0], "setpoint": [0.1, 0.1, 0.1]}
-    runs = []
-    for spc in (1, 2):
-        env = CartesianRegulationEnv(
-            velocity="exact", duration=0.04, physics={"steps_per_control": spc}
-        )
-        env.reset(options=options)
-        runs.append(np.array([env.step(a)[0]["velocity"] for _ in range(40 // spc)]))
-        env.close()
-    np.testing.assert_array_equal(runs[0][1::2], runs[1])
+    limit = env.model.torque_limit
+    for _ in range(10):
+        dq0 = env.robot.state()[1]
+        sent.clear()
+        env.step(a)
+        expected = a.astype(float) * limit + env.coulomb_friction(dq0)
+        assert len(sent) == env.settings.steps_per_control
+        for tau in sent:
+            np.testing.assert_allclose(tau, expected, rtol=1e-12, atol=1e-12)
+        assert np.all(np.abs(env.robot.state()[1] - dq0) > 1e-6)  # the plant moved on
+    env.close()
 
 
 @pytest.mark.parametrize("name", ["pd", "pascal"])

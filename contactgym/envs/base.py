@@ -86,7 +86,7 @@ class ContactEnv(gym.Env):
         self._obs_bounds = None  # flattened observation bounds, built on first use
         self._action_bounds = None
         self._obs_slices = None  # (key, slice) of each Dict entry in a packed buffer
-        self._flat = self._obs_cur = None
+        self._flat = self._obs_cur = self._values = None
 
     # ------------------------------------------------------------------ hooks
     def _build(self, options: dict) -> None:
@@ -168,6 +168,16 @@ class ContactEnv(gym.Env):
         return obs, info
 
     def _validate_action(self, action) -> np.ndarray:
+        """The action as a float64 array: NaN/inf, a wrong shape or a non-numeric action raise
+        ``ValueError``; a Box action outside its bounds is clipped (documented)."""
+        bounds = self._action_bounds
+        if bounds is not None and type(action) is np.ndarray and action.shape == bounds[2]:
+            # the usual input, checked on plain floats: a NaN fails the comparisons too
+            for v, lo, hi in zip(action.tolist(), bounds[3], bounds[4], strict=True):
+                if not lo <= v <= hi:
+                    break
+            else:
+                return action.astype(np.float64)
         space = self.action_space
         try:
             a = np.asarray(action, dtype=np.float64)
@@ -183,8 +193,10 @@ class ContactEnv(gym.Env):
                     f"{np.flatnonzero(~np.isfinite(a)).tolist()}: {a.tolist()}"
                 )
             if self._action_bounds is None:
-                self._action_bounds = (space.low.astype(np.float64), space.high.astype(np.float64))
-            low, high = self._action_bounds
+                low, high = space.low.astype(np.float64), space.high.astype(np.float64)
+                flat = space.shape if len(space.shape) == 1 else None  # fast path: 1-D only
+                self._action_bounds = (low, high, flat, low.tolist(), high.tolist())
+            low, high = self._action_bounds[:2]
             # documented behaviour: actions outside [low, high] are clipped (two ufuncs are
             # several times cheaper than np.clip on a 3-vector)
             return np.minimum(np.maximum(a, low), high)
@@ -228,7 +240,7 @@ class ContactEnv(gym.Env):
         (on the packed buffer when the observation came from :meth:`_pack`)."""
         if self._obs_bounds is None:
             self._obs_bounds = self._flat_bounds()
-        keys, low, high = self._obs_bounds
+        keys, low, high, bound = self._obs_bounds
         if obs is self._obs_cur:
             flat = self._flat
         else:
@@ -236,7 +248,16 @@ class ContactEnv(gym.Env):
                 flat = np.concatenate([obs[k] for k in keys]) if keys else np.ravel(obs)
             except ValueError:  # entries that are not 1-D
                 flat = np.concatenate([np.ravel(obs[k]) for k in keys])
-        # NaN fails both comparisons, so this also catches non-finite entries
+        # NaN fails the comparisons (and propagates through max), so these also catch
+        # non-finite entries
+        if bound is not None:  # every entry within +-bound
+            values = self._values if obs is self._obs_cur else None
+            if values is not None:  # the packed floats themselves: cheaper than two ufuncs
+                for v in values:
+                    if not -bound <= v <= bound:
+                        return False
+                return True
+            return bool(np.abs(flat).max() <= bound)
         return bool(((flat >= low) & (flat <= high)).all())
 
     # ------------------------------------------------------ packed observations
@@ -252,10 +273,16 @@ class ContactEnv(gym.Env):
             self._obs_slices, self._obs_size = slices, start
         return self._obs_slices, self._obs_size
 
-    def _pack(self, flat: np.ndarray) -> dict:
-        """The observation dict of views into ``flat`` (laid out by :meth:`_obs_layout`): one
-        allocation per step, and :meth:`_sane` checks ``flat`` without re-flattening."""
-        self._flat = flat
+    def _pack(self, values) -> dict:
+        """The observation dict of views into one float64 buffer holding ``values`` (a float64
+        array, or a sequence of floats, laid out by :meth:`_obs_layout`): one allocation per
+        step, and :meth:`_sane` checks the buffer without re-flattening."""
+        if type(values) is np.ndarray:
+            self._flat = flat = values
+            self._values = None
+        else:
+            self._flat = flat = np.array(values, dtype=np.float64)
+            self._values = values
         self._obs_cur = obs = {k: flat[s] for k, s in self._obs_layout()[0]}
         return obs
 
@@ -272,7 +299,9 @@ class ContactEnv(gym.Env):
             lows.append(np.maximum(np.broadcast_to(lo, (size,)), -self.max_abs_observation))
             highs.append(np.minimum(np.broadcast_to(hi, (size,)), self.max_abs_observation))
         keys = [k for k, _ in subspaces] if isinstance(space, spaces.Dict) else []
-        return keys, np.concatenate(lows), np.concatenate(highs)
+        low, high = np.concatenate(lows), np.concatenate(highs)
+        symmetric = low.size and np.all(high == high[0]) and np.all(low == -high[0])
+        return keys, low, high, float(high[0]) if symmetric else None
 
     @staticmethod
     def _finite(obs) -> bool:

@@ -60,19 +60,21 @@ nominal model: the spec's optional +-20 % mismatch, A18). ``encoder_resolution=N
 quantisation off.
 
 ## Physics
-PyBullet, dt = 1 ms, one physics step per control step (T_s = 1 ms, spec A14), 10 solver
+PyBullet, dt = 0.25 ms, four physics steps per control step (control period T_s = 1 ms, spec
+A14; the plant on a finer grid than the controller, thesis-spec section 0), 10 solver
 iterations, gravity (0, 0, -9.81). The URDF is generated from the DRILL-BOT table: effective axis
 masses diag(20, 8, 3) kg (carriages 12, 5, 3 kg), viscous friction diag(20, 15, 10) N s/m as the
-URDF joint damping (applied by PyBullet as -D q'). The smoothed Coulomb friction
--diag(5, 4, 3) tanh(q'/0.001) N is not in the URDF: the env adds it to the actuator force in a
-World pre-step callback, registered before the robot's own torque callback, so it is evaluated
-from the joint velocity at the start of every physics step (for the first physics step of a
-control step, the joint state read for the last observation, which is still current unless the
-simulator's state is changed behind the env's back). No contact:
+URDF joint damping (applied by PyBullet as -D q' at every physics step). The smoothed Coulomb
+friction -diag(5, 4, 3) tanh(q'/0.001) N is not in the URDF: the env adds it to the actuator
+force at the control instant, from the joint velocity the last observation read, and holds it
+with the force over the period's physics steps (a zero-order hold, like the actuator's;
+re-evaluating it every physics step would cost a joint-state query per step). No contact:
 the robot moves in free space (the joint limits at +-0.5 m are never reached from the workspace).
 
 ## Version History
-* v0: initial version.
+* v0: initial version. Plant moved (same id) from 1 ms x 1 to 0.25 ms x 4 physics steps under the
+  unchanged 1 ms control period, Coulomb friction held over the period (issue 8 throughput);
+  figures re-measured.
 """
 
 from __future__ import annotations
@@ -100,7 +102,7 @@ _PD = "contactgym.controllers.cartesian"
 class CartesianRegulationEnv(ContactEnv):
     __doc__ = __doc__
 
-    physics = PhysicsSettings(dt=1e-3, steps_per_control=1, gravity=(0.0, 0.0, -9.81))
+    physics = PhysicsSettings(dt=2.5e-4, steps_per_control=4, gravity=(0.0, 0.0, -9.81))
     baselines = {
         "pd": f"{_PD}:make_pd",
         "pascal": f"{_PD}:make_pascal",
@@ -237,12 +239,9 @@ class CartesianRegulationEnv(ContactEnv):
         self._setpoint = goal.tolist()
         self._force = [0.0, 0.0, 0.0]
         self._saturated = False
-        # registered before the robot, so Coulomb friction joins the actuator force it re-sends
-        self.world.add_pre_step(self._add_coulomb_friction)
         self.robot = Robot(self.world, "drillbot", q0=self.model.ik(start))
-        q, _ = self.robot.state()
-        self._dq = None  # joint velocity _observe read, for the next pre-step callback only
-        self._last_position = self._measure(q.tolist())
+        q, self._dq = self.robot.state_lists()  # joint velocity at the control instant
+        self._last_position = self._measure(q)
         self._velocity = [0.0, 0.0, 0.0]
         self._observed_at = self.world.physics_steps
         #: one tuple per control step: (t, true position, observed velocity, true velocity, force,
@@ -254,24 +253,17 @@ class CartesianRegulationEnv(ContactEnv):
         """The true smoothed Coulomb force on the carriages, -F_c tanh(q'/v_s) (N)."""
         return self._coulomb_gain * np.tanh(np.asarray(dq) / self._coulomb_velocity)
 
-    def _add_coulomb_friction(self) -> None:
-        """World pre-step callback (every physics step): actuator force + Coulomb friction at the
-        current joint velocity. The first physics step after :meth:`_observe` reuses the state it
-        read (still current); the others (``steps_per_control > 1``, raw stepping) query it."""
-        dq = self._dq
-        if dq is None:
-            dq = self.robot.state()[1]
-        else:
-            self._dq = None
-        th0, th1, th2 = np.tanh(dq / self._coulomb_velocity).tolist()
-        g, f = self._coulomb_gains, self._force
-        self.robot.set_torques((f[0] + g[0] * th0, f[1] + g[1] * th1, f[2] + g[2] * th2))
-
     def _apply_action(self, action: np.ndarray) -> None:
         a = action.tolist()
         lim = self._limit
-        self._force = [a[0] * lim[0], a[1] * lim[1], a[2] * lim[2]]
+        f = self._force = [a[0] * lim[0], a[1] * lim[1], a[2] * lim[2]]
         self._saturated = max(a) >= 1.0 or min(a) <= -1.0  # some |a_i| >= 1 (a is finite)
+        # actuator force + Coulomb friction at the joint velocity of the control instant (read
+        # by the last observation), held with the force over the period's physics steps
+        v_s, (d0, d1, d2) = self._coulomb_velocity, self._dq
+        th0, th1, th2 = math.tanh(d0 / v_s), math.tanh(d1 / v_s), math.tanh(d2 / v_s)
+        g = self._coulomb_gains
+        self.robot.set_torques((f[0] + g[0] * th0, f[1] + g[1] * th1, f[2] + g[2] * th2))
 
     def _measure(self, q: list) -> list:
         """Encoder reading (quantised joint position, round half to even) -> tip position."""
@@ -288,10 +280,9 @@ class CartesianRegulationEnv(ContactEnv):
         return [(b[0] + q[0]) + t[0], (b[1] + q[1]) + t[1], (b[2] + q[2]) + t[2]]
 
     def _observe(self) -> dict:
-        q, dq = self.robot.state()
+        ql, dq = self.robot.state_lists()
         steps = self.world.physics_steps
         self._dq = dq
-        ql = q.tolist()
         position = self._measure(ql)
         if steps != self._observed_at:
             # (backward difference) -> first-order low-pass filter, once per control step
@@ -304,13 +295,13 @@ class CartesianRegulationEnv(ContactEnv):
             self._last_position = position
             self._observed_at = steps
         # J = I for DRILL-BOT: the tip velocity is the joint velocity
-        self._true_position, self._true_velocity = self._fk(ql), dq.tolist()
+        self._true_position, self._true_velocity = self._fk(ql), dq
         v = self._obs_velocity = (
             self._true_velocity if self.velocity_source == "exact" else self._velocity
         )
         s = self._setpoint
         # one fresh buffer per step, the Dict entries are views into it (ContactEnv._pack), in the
-        # space's key order: position, setpoint, time, velocity (dq is kept for the callback)
+        # space's key order: position, setpoint, time, velocity (dq is kept for the friction)
         return self._pack(
             np.array(
                 (*position, s[0], s[1], s[2], self.world.time, v[0], v[1], v[2]),
@@ -331,18 +322,18 @@ class CartesianRegulationEnv(ContactEnv):
 
     def _reward(self, obs: dict) -> float:
         s, p = self._setpoint, self._last_position  # obs["setpoint"], obs["position"]
-        e = np.array((s[0] - p[0], s[1] - p[1], s[2] - p[2]))
+        e0, e1, e2 = s[0] - p[0], s[1] - p[1], s[2] - p[2]
         f, lim = self._force, self._limit
         u0, u1, u2 = f[0] / lim[0], f[1] / lim[1], f[2] / lim[2]
-        return -math.sqrt(e.dot(e)) / 0.1 - 0.01 * ((u0 * u0 + u1 * u1) + u2 * u2)
+        return -math.sqrt(e0 * e0 + e1 * e1 + e2 * e2) / 0.1 - 0.01 * (u0 * u0 + u1 * u1 + u2 * u2)
 
     def _task_done(self) -> tuple[bool, bool]:
         return False, self.world.time >= self._time_limit
 
     def _is_success(self) -> bool:
         s, p = self._setpoint, self._true_position
-        e = np.array((s[0] - p[0], s[1] - p[1], s[2] - p[2]))
-        return math.sqrt(e.dot(e)) < self.success_tolerance
+        e0, e1, e2 = s[0] - p[0], s[1] - p[1], s[2] - p[2]
+        return math.sqrt(e0 * e0 + e1 * e1 + e2 * e2) < self.success_tolerance
 
     def _episode_metrics(self, unstable: bool) -> dict:
         log = self.episode_log

@@ -8,8 +8,6 @@ ff quickly, with a low peak and without bouncing. See the class docstrings.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from gymnasium import spaces
 
@@ -74,16 +72,10 @@ class _ImpactEnv(ContactEnv):
         self._noise_lo = {k: -b for k, b in self.noise.items()}
         self._noise_range = {k: b - (-b) for k, b in self.noise.items()}
         self._build_spaces()
-        # the observation is packed in one float64 buffer in the Dict space's key order; each
-        # entry is a view of it (one allocation per step, one vectorised sanity check)
-        self._obs_slices, start = [], 0
-        for k, box in self.observation_space.spaces.items():
-            self._obs_slices.append((k, slice(start, start + box.shape[0])))
-            start += box.shape[0]
-        self._flat = self._obs_cur = None
-        self._symmetric_bound = None
+        # the observation is packed in one float64 buffer in the Dict space's key order
+        # (ContactEnv._pack); the log reads the measured normal entries from it
         n = self.normal_axis
-        offsets = {k: sl.start for k, sl in self._obs_slices}
+        offsets = {k: sl.start for k, sl in self._obs_layout()[0]}
         self._i_velocity, self._i_acceleration = (
             offsets["velocity"] + n,
             offsets["acceleration"] + n,
@@ -92,8 +84,6 @@ class _ImpactEnv(ContactEnv):
         self._zero_task = [0.0] * self._n_task
         self._noisy = self.noise["velocity"] > 0 or self.noise["acceleration"] > 0
         self._band = self.band_pct / 100.0
-        box = self.action_space
-        self._unit_box = box.shape if (box.low == -1).all() and (box.high == 1).all() else None
 
     # -------------------------------------------------------------- arguments
     @staticmethod
@@ -200,22 +190,8 @@ class _ImpactEnv(ContactEnv):
             else self._zero_task
         )
 
-    def _validate_action(self, action):
-        """The base check on plain floats for the usual input (a float32 array of the action
-        shape): finite entries, clipped to [-1, 1]; anything else goes to the base class (its
-        errors and conversions). Returns the clipped action as a list of floats."""
-        if (
-            type(action) is np.ndarray
-            and action.dtype == np.float32
-            and action.shape == self._unit_box
-        ):
-            out = action.tolist()
-            for i, a in enumerate(out):
-                if not -1.0 <= a <= 1.0:  # out of range, or NaN
-                    if not math.isfinite(a):
-                        return super()._validate_action(action)  # raises its ValueError
-                    out[i] = -1.0 if a < -1.0 else 1.0
-            return out
+    def _validate_action(self, action) -> list:
+        """The base class's check (errors, clipping), as a list of floats."""
         return super()._validate_action(action).tolist()
 
     def _apply_action(self, action: list) -> None:
@@ -230,29 +206,6 @@ class _ImpactEnv(ContactEnv):
             if self._noisy:
                 self._noise_draw()
         return self._observe_raw()
-
-    def _pack(self, values) -> dict:
-        """The observation dict of views into one float64 buffer holding ``values`` (laid out in
-        the space's key order)."""
-        self._values = values
-        self._flat = flat = np.array(values)
-        self._obs_cur = obs = {k: flat[s] for k, s in self._obs_slices}
-        return obs
-
-    def _sane(self, obs) -> bool:
-        """The base check on the packed buffer (no re-flattening)."""
-        if obs is not self._obs_cur:
-            return super()._sane(obs)
-        if self._obs_bounds is None:
-            self._obs_bounds = _, low, high = self._flat_bounds()
-            b = self.max_abs_observation
-            self._symmetric_bound = b if (low == -b).all() and (high == b).all() else None
-        b = self._symmetric_bound
-        if b is not None:  # every bound is +-max_abs_observation: check the packed floats
-            return all(-b <= v <= b for v in self._values)  # NaN fails too
-        _, low, high = self._obs_bounds
-        flat = self._flat
-        return bool(((flat >= low) & (flat <= high)).all())
 
     def _reward(self, obs: dict) -> float:
         """-|F_c - ff|/ff integrated over the control period, in ms."""

@@ -64,6 +64,11 @@ class Robot:
         states = pybullet.getJointStates(self.body, self.joint_ids, physicsClientId=self.cid)
         return np.array([s[0] for s in states]), np.array([s[1] for s in states])
 
+    def state_lists(self) -> tuple[list, list]:
+        """:meth:`state` as two lists of floats (for hot paths that compute on floats)."""
+        states = pybullet.getJointStates(self.body, self.joint_ids, physicsClientId=self.cid)
+        return [s[0] for s in states], [s[1] for s in states]
+
     def set_torques(self, tau) -> None:
         self._torque = [float(t) for t in tau]
 
