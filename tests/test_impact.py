@@ -72,21 +72,21 @@ def test_wall_is_unilateral():
 def test_fixed_impact_matches_exact_model_at_default_settings():
     env = gym.make(IMPACT, duration=0.015)
     m, log, _ = run(env, "fixed")
-    # +0.003 %, +0.001 % at the default 1 us x 10 (+0.035 %, -0.08 % at 10 us x 1)
+    # +0.007 %, +0.001 % at the default 2 us x 5 (+0.035 %, -0.08 % at 10 us x 1)
     assert abs(m["peak_err_vs_exact_pct"]) < 0.02
     assert abs(m["duration_err_vs_exact_pct"]) < 0.02
     ref = impedance_response(10.0, 1.0, 0.0, 100.0, Wall(), 0.1, 0.015, 1e-6)
     cor_env = coefficient_of_restitution(log["velocity"], log["in_contact"])
     cor_ref = coefficient_of_restitution(ref["v"], ref["in_contact"])
     # ring-down: measured COR 0.9918 vs 0.9927 exact (damping ratio 0.00263 vs 0.00232: Bullet's
-    # compliant contact adds ~13 % at the default 1 us step, 16 % at 10 us); bound it at 0.2 %
+    # compliant contact adds ~13 % at the default 2 us step, 16 % at 10 us); bound it at 0.2 %
     assert abs(cor_env - cor_ref) < 2e-3
     env.close()
 
 
 def test_reported_contact_force_is_the_force_the_robot_feels():
     """Newton on the slider. One physics step per period: m (v_{k+1} - v_k)/dt = u_k - F_c,k+1
-    with the sensor's F_c. At the default 10 physics steps per period the reported force is the
+    with the sensor's F_c. At the default 5 physics steps per period the reported force is the
     sample at the period's end, and the period's mean felt force (the impulse) lies between
     two successive samples (the force is monotone within 10 us except at its peak)."""
     for physics in ({"steps_per_control": 1}, None):
@@ -100,7 +100,7 @@ def test_reported_contact_force_is_the_force_the_robot_feels():
         if physics is not None:
             np.testing.assert_allclose(felt, fc[1:], rtol=1e-6, atol=1e-6 * fc.max())
         else:
-            assert env.settings.steps_per_control == 10
+            assert env.settings.steps_per_control == 5
             lo, hi = np.minimum(fc[:-1], fc[1:]), np.maximum(fc[:-1], fc[1:])
             assert np.all(felt >= lo - 1e-3) and np.all(felt <= hi + 1e-3)
             assert np.abs(felt - fc[1:]).max() > 0.01  # the mean is not the end sample

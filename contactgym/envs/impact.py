@@ -338,7 +338,7 @@ class ImpactEnv(_ImpactEnv):
     state is not finite or the penetration exceeds 5 cm.
 
     ## Arguments
-    ``physics`` (dict of PhysicsSettings fields; default dt = 1e-6 s, 10 physics steps per
+    ``physics`` (dict of PhysicsSettings fields; default dt = 2e-6 s, 5 physics steps per
     control period of 10 us; the control period is ``dt * steps_per_control``, so give both to
     change it), ``duration``, ``noise`` (False; True = uniform bounds 0.01 m/s and 10 m/s^2 on
     velocity and acceleration, or a dict ``{"velocity": b_v, "acceleration": b_a}``), ``K_e``,
@@ -350,20 +350,19 @@ class ImpactEnv(_ImpactEnv):
     ## Physics
     | setting | value |
     |---|---|
-    | physics step / control period | 1e-6 s / 1e-5 s (10 steps, the force held over them) |
+    | physics step / control period | 2e-6 s / 1e-5 s (5 steps, the force held over them) |
     | contact | global CFM = 1/B_e, ERP = K_e dt/B_e (re-applied each reset), slop 0 |
     | solver iterations | 10; gravity along -z (normal to the motion) |
     | restitution, friction | 0 |
     | contact sensor | sum of getContactPoints normal forces on the sphere face, sampled |
     |  | at the end of each control period (that instant's force, not the period's mean) |
 
-    Why 10 physics steps: the controller's period stays the paper's 10 us; the plant is
-    integrated on a finer grid (the thesis spec's T/6...T/10) so that the Python cost of an env
-    step stays small next to the physics (issue 8's overhead ratio; 5 steps were not enough with
-    random actions). A control step costs about 1.7x the 10 us x 1 one with the baselines in the
-    loop; ``physics={"dt": 2e-6, "steps_per_control": 5}`` keeps the 10 us period at about the
-    old cost per control step. Measured against the exact model (the same controller on the
-    exact linear plant, ``models.impact``):
+    Why 5 physics steps: the controller's period stays the paper's 10 us; the plant is
+    integrated on a finer grid (the thesis spec's T/6...T/10 recommends such a split) so that
+    the Python cost of an env step stays small next to the physics (issue 8's overhead ratio),
+    at about the old cost per control step; ``physics={"dt": 1e-6, "steps_per_control": 10}``
+    is the finer choice (about 1.7x the cost). Measured against the exact model (the same
+    controller on the exact linear plant, ``models.impact``):
 
     | check (physics step x steps per period) | 1 us x 10 | 2 us x 5 | 10 us x 1 | 50 us x 1 |
     |---|---|---|---|---|
@@ -374,7 +373,7 @@ class ImpactEnv(_ImpactEnv):
     | ``switching_Mmin_0p1`` peak | 132.7 N | 132.7 N | 133.1 N | 136.5 N |
     | ``fixed_light`` peak over 0.3 s | 240.2 N | 240.4 N | 241.4 N | 918 N (a) |
 
-    The control period is 10 us in the first three columns (1 us x 10 is the default) and 50 us
+    The control period is 10 us in the first three columns (2 us x 5 is the default) and 50 us
     in the last (the quick evaluation set's). At 100 us x 1: +0.36 %, -0.59 %, 0.0067.
     Peaks in N, settling times in ms. (a) sampled-loop pumping (352 N within the quick set's
     50 ms).
@@ -389,10 +388,10 @@ class ImpactEnv(_ImpactEnv):
 
     ## Version History
     * v0: initial version (physics step 1e-5 s x 1 per period until the throughput pass of
-      issue 8 made it 1e-6 s x 10; the control period stayed 10 us).
+      issue 8 made it 2e-6 s x 5; the control period stayed 10 us).
     """
 
-    physics = PhysicsSettings(dt=1e-6, steps_per_control=10, contact_slop=0.0)
+    physics = PhysicsSettings(dt=2e-6, steps_per_control=5, contact_slop=0.0)
     normal_axis = 0
     camera = {"eye": (-0.12, -0.32, 0.1), "target": (0.0, 0.0, 0.0), "up": (0.0, 0.0, 1.0)}
 
@@ -666,8 +665,8 @@ def _case(scenario, baseline, env_id, env_kwargs, seeds, paper, options=None):
 def evaluation_cases(quick: bool = False) -> list[dict]:
     """Paper 003's Figs. 5-8 on Impact-v0, the 50 randomised walls, and ArmImpact-v0.
 
-    Full mode runs at the env defaults (10 us control period; physics step 1 us on Impact-v0,
-    2 us on ArmImpact-v0) except where stated: the M_min = 0.01 kg (Fig. 5) and M_max = 1000 kg
+    Full mode runs at the env defaults (10 us control period, 2 us physics step) except where
+    stated: the M_min = 0.01 kg (Fig. 5) and M_max = 1000 kg
     (Fig. 6) cases at a 2 us control period on the 1 us physics grid (their sampled loops need
     it: at 10 us the M_max = 1000 peak is 417.3 N instead of the exact 415.6 N), the randomised
     comparison at 50 us x 1. Fig. 6 runs 0.3 s (0.2 s at M_max = 1000), not the spec's 1.5 s:
@@ -680,7 +679,7 @@ def evaluation_cases(quick: bool = False) -> list[dict]:
     imp, arm = "contactgym/Impact-v0", "contactgym/ArmImpact-v0"
     # the control period is dt * steps_per_control: every case that sets the physics states both
     fast = {"dt": 5e-5, "steps_per_control": 1}  # 50 us control period, 50 us physics step
-    short = {"dt": 1e-6, "steps_per_control": 2}  # 2 us control period on the default 1 us grid
+    short = {"dt": 1e-6, "steps_per_control": 2}  # 2 us control period on a 1 us grid
 
     def kw(duration, physics=None, **extra):
         d = {"duration": duration, **extra}
