@@ -414,8 +414,9 @@ def test_held_damping_factor_cache_follows_the_impedance():
 
 
 def test_planar_arm_decoupling_closed_form_matches_newton_euler():
-    from contactgym.controllers.impedance import PlanarArmPlant, solve3
+    from contactgym.controllers.impedance import PlanarArmPlant
     from contactgym.models.arms import PlanarA465Model
+    from contactgym.models.small import solve3
 
     model = PlanarA465Model()
     plant = PlanarArmPlant(model)

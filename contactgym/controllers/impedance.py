@@ -31,6 +31,7 @@ import math
 
 import numpy as np
 
+from ..models.small import solve3_floats
 from .base import Policy
 
 
@@ -473,7 +474,7 @@ class PlanarArmPlant:
         jx, jy = self._jacobian_rows(s, c)
         jdq = self._jdot_dq(s, c, dq)
         J = (jx, jy, (1.0, 1.0, 1.0))
-        q1dd, q2dd, q3dd = _solve3_floats(J, [xdd[i] - jdq[i] for i in range(3)])
+        q1dd, q2dd, q3dd = solve3_floats(J, [xdd[i] - jdq[i] for i in range(3)])
         m = self.model
         H, C = m.mass_matrix(q).tolist(), m.coriolis_matrix(q, dq).tolist()
         g = m.gravity(q).tolist()
@@ -496,25 +497,6 @@ class PlanarArmPlant:
                 obs, np.asarray(xdd, float).tolist(), np.asarray(F, float).reshape(3).tolist()
             )
         )
-
-
-def solve3(A, b) -> np.ndarray:
-    """x with A x = b for a (3, 3) A by the adjugate (a few us instead of LAPACK's ~20)."""
-    return np.array(_solve3_floats(np.asarray(A, float).tolist(), np.asarray(b, float).tolist()))
-
-
-def _solve3_floats(A, b) -> list:
-    """:func:`solve3` on nested sequences of floats; returns a list."""
-    (a, b_, c), (d, e, f), (g, h, i) = A
-    r1, r2, r3 = b
-    co = (e * i - f * h, f * g - d * i, d * h - e * g)  # cofactors of the first row
-    det = a * co[0] + b_ * co[1] + c * co[2]
-    if det == 0.0 or not math.isfinite(det):
-        raise np.linalg.LinAlgError("singular matrix")
-    x1 = r1 * co[0] + r2 * (c * h - b_ * i) + r3 * (b_ * f - c * e)
-    x2 = r1 * co[1] + r2 * (a * i - c * g) + r3 * (c * d - a * f)
-    x3 = r1 * co[2] + r2 * (b_ * g - a * h) + r3 * (a * e - b_ * d)
-    return [x1 / det, x2 / det, x3 / det]
 
 
 #: Named gain sets of the paper's figures (Figs. 5-8 of paper 003), each a baseline of the envs:

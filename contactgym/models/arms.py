@@ -23,7 +23,7 @@ import math
 import numpy as np
 
 from .chain import ChainModel, ChainSpec, LinkSpec
-from .small import cramer3, floats3
+from .small import floats3, solve3_floats
 
 G0 = 9.81
 
@@ -673,7 +673,8 @@ class AnthropomorphicModel(ArmModel):
         """(q1, q2, q3, dq1, dq2, dq3) = (IK(x), J(q)^-1 dx) on floats, elbow up; ValueError out
         of reach, LinAlgError where the Jacobian is exactly singular."""
         q = self.ik_floats(x, True)
-        return q + cramer3(self.fk_jacobian_floats(*q)[3:], floats3(dx))
+        f = self.fk_jacobian_floats(*q)
+        return q + tuple(solve3_floats((f[3:6], f[6:9], f[9:12]), floats3(dx)))
 
     # ---------------------------------------------------------------- array forms
     def fk(self, q):

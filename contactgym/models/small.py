@@ -8,14 +8,12 @@ import math
 import numpy as np
 
 
-def solve3(A, b) -> np.ndarray:
-    """x with A x = b for a (3, 3) A by the adjugate (a few us instead of LAPACK's ~20).
-
-    Raises ``numpy.linalg.LinAlgError`` for a singular (or non-finite) A, like
-    ``numpy.linalg.solve``.
-    """
-    (a, b_, c), (d, e, f), (g, h, i) = np.asarray(A, float).tolist()
-    r1, r2, r3 = np.asarray(b, float).tolist()
+def solve3_floats(A, b) -> list:
+    """x with A x = b by the adjugate (Cramer's rule) on plain floats: A as three rows of three
+    floats, b as three floats; returns a list of three floats. Raises
+    ``numpy.linalg.LinAlgError`` for a singular (or non-finite) A, like ``numpy.linalg.solve``."""
+    (a, b_, c), (d, e, f), (g, h, i) = A
+    r1, r2, r3 = b
     co = (e * i - f * h, f * g - d * i, d * h - e * g)  # cofactors of the first row
     det = a * co[0] + b_ * co[1] + c * co[2]
     if det == 0.0 or not math.isfinite(det):
@@ -23,24 +21,13 @@ def solve3(A, b) -> np.ndarray:
     x1 = r1 * co[0] + r2 * (c * h - b_ * i) + r3 * (b_ * f - c * e)
     x2 = r1 * co[1] + r2 * (a * i - c * g) + r3 * (c * d - a * f)
     x3 = r1 * co[2] + r2 * (b_ * g - a * h) + r3 * (a * e - b_ * d)
-    return np.array([x1, x2, x3]) / det
+    return [x1 / det, x2 / det, x3 / det]
 
 
-def cramer3(A9, b3) -> tuple:
-    """A^-1 b by Cramer's rule on plain floats: A as 9 floats row by row, b as 3 floats; returns
-    3 floats. Raises ``numpy.linalg.LinAlgError`` where A is exactly singular."""
-    a, b_, c, d, e, f, g, h, i = A9
-    u, v, w = b3
-    m1, m2, m3 = e * i - f * h, f * g - d * i, d * h - e * g  # cofactors of row 0
-    det = a * m1 + b_ * m2 + c * m3
-    if det == 0.0:
-        raise np.linalg.LinAlgError("Singular matrix")
-    r = 1.0 / det
-    return (
-        (u * m1 + v * (c * h - b_ * i) + w * (b_ * f - c * e)) * r,
-        (u * m2 + v * (a * i - c * g) + w * (c * d - a * f)) * r,
-        (u * m3 + v * (b_ * g - a * h) + w * (a * e - b_ * d)) * r,
-    )
+def solve3(A, b) -> np.ndarray:
+    """:func:`solve3_floats` for arrays: x with A x = b for a (3, 3) A (a few us instead of
+    LAPACK's ~20)."""
+    return np.array(solve3_floats(np.asarray(A, float).tolist(), np.asarray(b, float).tolist()))
 
 
 def floats3(v) -> tuple:
