@@ -413,7 +413,7 @@ def test_held_damping_factor_cache_follows_the_impedance():
         np.testing.assert_array_equal(a, expected)
 
 
-def test_planar_arm_decoupling_closed_form_matches_newton_euler():
+def test_planar_arm_decoupling_and_pose_closed_forms_match_the_model():
     from contactgym.controllers.impedance import PlanarArmPlant
     from contactgym.models.arms import PlanarA465Model
     from contactgym.models.small import solve3
@@ -433,38 +433,29 @@ def test_planar_arm_decoupling_closed_form_matches_newton_euler():
         ref = model.inverse_dynamics(q, dq, qdd) - J.T @ F  # (7) by RNEA
         got = plant.torque({"q": q, "dq": dq}, xdd, F)
         np.testing.assert_allclose(got, ref, rtol=1e-11, atol=1e-9)
+        pose, vel = plant.pose_velocity(q.tolist(), dq.tolist())  # the env's closed form
+        np.testing.assert_array_equal(pose, model.fk(q))
+        np.testing.assert_allclose(vel, J @ dq, rtol=1e-12, atol=1e-14)
     with pytest.raises(np.linalg.LinAlgError):
         solve3(np.ones((3, 3)), np.ones(3))
 
 
-def test_planar_pose_velocity_closed_form_matches_the_model():
-    from contactgym.controllers.impedance import PlanarArmPlant
-    from contactgym.models.arms import PlanarA465Model
-
-    model = PlanarA465Model()
-    plant = PlanarArmPlant(model)
-    rng = np.random.default_rng(2)
-    for _ in range(50):
-        q, dq = rng.normal(size=3), 3 * rng.normal(size=3)
-        pose, vel = plant.pose_velocity(q.tolist(), dq.tolist())
-        np.testing.assert_array_equal(pose, model.fk(q))
-        np.testing.assert_allclose(vel, model.jacobian(q) @ dq, rtol=1e-12, atol=1e-14)
-
-
 @pytest.mark.parametrize("cls", [ImpactEnv, ArmImpactEnv])
-def test_action_check_fast_path_matches_the_base_check(cls):
-    """float32 actions take the float path; its clip equals the base class's, NaN/inf raise."""
-    from contactgym.envs.base import ContactEnv
-
+def test_action_check_clips_like_np_clip_on_every_path(cls):
+    """float32 and float64 arrays (the base's float fast path) and lists (its array path) are
+    clipped to the box exactly as np.clip does; NaN/inf raise."""
     env = cls(duration=0.001)
     env.reset(seed=0)
     rng = np.random.default_rng(0)
     n = env.action_space.shape[0]
     for _ in range(50):
         a = rng.uniform(-3, 3, n).astype(np.float32)
-        expected = ContactEnv._validate_action(env, a).tolist()
+        expected = np.clip(a.astype(np.float64), -1.0, 1.0).tolist()
         assert env._validate_action(a) == expected
-        assert env._validate_action(a.astype(np.float64)) == expected  # the base path
+        assert env._validate_action(a.astype(np.float64)) == expected
+        assert env._validate_action(a.tolist()) == expected
+        inside = np.clip(a, -1, 1)
+        assert env._validate_action(inside) == inside.astype(np.float64).tolist()
     for bad in (np.nan, np.inf, -np.inf):
         with pytest.raises(ValueError):
             env._validate_action(np.full(n, bad, np.float32))
