@@ -30,8 +30,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..models.projections import projections, projections_dot
 from .base import Policy, torque_to_action
+
+_I3 = np.eye(3)
+_ZERO3 = np.zeros(3)  # z of "numdiff" (read only)
 
 
 class CooperativeArmLaw:
@@ -45,6 +47,11 @@ class CooperativeArmLaw:
         dt: control period T_s (s).
         gains: dict with Lambda, K_R (3,), k_d, K_F, xi, xi_bar, A, B, beta.
         velocity: "observer" or "numdiff"; filter_tc: low-pass time constant of "numdiff" (s).
+
+    Each model quantity is computed once per step and shared by the controller and the observer
+    (J, J' at q along q'_o, J^+, Q and their derivatives, fk); the gain-derived constants are
+    formed once in :meth:`set_gains`. The floating-point operations are those of the plain
+    transcription of (9)-(24), in the same order, so the torques are bitwise the same.
     """
 
     def __init__(
@@ -56,11 +63,26 @@ class CooperativeArmLaw:
         self.sign = float(sign)
         self.plane = float(plane)
         self.offset = np.asarray(pad_offset, float)
+        self._offset_x = float(self.offset[0])
         self.dt = float(dt)
-        self.g = gains
         self.velocity = velocity
         self.filter_tc = float(filter_tc)
+        self.set_gains(gains)
         self.q_hat = None
+
+    def set_gains(self, gains):
+        """Take new gains (also mid-episode) and form the constants the step uses."""
+        self.g = dict(gains)
+        g, T = self.g, self.dt
+        self._k, self._kd = float(g["Lambda"]), float(g["k_d"])
+        self._k_sum = self._k + self._kd  # (23): Lambda + k_d
+        self._kd_k = self._kd * self._k  # (24): k_d Lambda
+        self._K_R = np.asarray(g["K_R"], float)
+        self._K_F, self._xi, self._xi_bar = float(g["K_F"]), float(g["xi"]), float(g["xi_bar"])
+        self._A, self._B, self._beta = float(g["A"]), float(g["B"]), float(g["beta"])
+        self._eA = np.exp(-self._A * T)  # exact discretisation of the filter (12)
+        self._eA_gain = (1.0 - self._eA) / self._A
+        self._alpha = T / (T + self.filter_tc)  # "numdiff" low-pass
 
     def reset(self, q0):
         self.q_hat = np.array(q0, float)  # initial q^ = q(0), v = 0 (spec 000.2)
@@ -75,67 +97,74 @@ class CooperativeArmLaw:
 
     def references(self, x_d, dx_d, ddx_d):
         """q_d = IK(x_d), q'_d = J^-1 x'_d, q''_d = J^-1 (x''_d - J' q'_d) (spec 000.2)."""
-        q_d = self.arm.ik(np.asarray(x_d, float) - self.offset)
+        q_d = self.arm.ik(x_d - self.offset)
         J = self.arm.jacobian(q_d)
         dq_d = np.linalg.solve(J, dx_d)
         ddq_d = np.linalg.solve(J, ddx_d - self.arm.jacobian_dot(q_d, dq_d) @ dq_d)
         return q_d, dq_d, ddq_d
 
+    def _constraint_terms(self, q, dq_o):
+        """J_phi = sign J_x(q) (1 x 3, kept as the row j), J^+ = j^T (j j^T)^-1, Q = I - J^+ j
+        (2.19-2.21) and their derivatives along q'_o (spec 000.2): dJ^+ = dj^T S - J^+ X S with
+        S = (j j^T)^-1, X = dj j^T + j dj^T; dQ = -(dJ^+ j + J^+ dj)."""
+        arm, sign = self.arm, self.sign
+        j = sign * arm.jacobian(q)[0]
+        dj = sign * arm.jacobian_dot(q, dq_o)[0]
+        S = 1.0 / j.dot(j)
+        J_plus = j * S
+        Q = _I3 - np.multiply.outer(J_plus, j)
+        dJ_plus = dj * S - J_plus * (dj.dot(j) + j.dot(dj)) * S
+        dQ = -(np.multiply.outer(dJ_plus, j) + np.multiply.outer(J_plus, dj))
+        return j, J_plus, Q, dJ_plus, dQ
+
     def torque(self, q, lam, x_d, dx_d, ddx_d, lam_d, constrained):
-        g = self.g
-        k, kd, T = g["Lambda"], g["k_d"], self.dt
-        K_R = np.asarray(g["K_R"], float)
+        k, T = self._k, self.dt
         if constrained and not self.constrained:
             self.w, self.dF = 0.0, 0.0  # contact onset: w = 0, dF = 0 (spec 000.2)
         self.constrained = constrained
         q_d, dq_d, ddq_d = self.references(x_d, dx_d, ddx_d)
-        if self.velocity == "observer":
+        observer = self.velocity == "observer"
+        if observer:
             z = q - self.q_hat  # (6)
-            dq_hat = self.v + (k + kd) * z  # (23)
+            dq_hat = self.v + self._k_sum * z  # (23)
             dq_o = dq_hat - k * z  # (15) [R]
         else:
-            alpha = T / (T + self.filter_tc)
-            self.dq_filt = self.dq_filt + alpha * ((q - self.q_prev) / T - self.dq_filt)
-            self.q_prev = np.array(q, float)
-            self.q_hat = np.array(q, float)
-            z = np.zeros(3)
+            self.dq_filt = self.dq_filt + self._alpha * ((q - self.q_prev) / T - self.dq_filt)
+            self.q_prev = q.copy()
+            self.q_hat = q.copy()
+            z = _ZERO3
             dq_hat = dq_o = self.dq_filt
         a_pos = dq_d - k * (self.q_hat - q_d)
         if constrained:
-            Jx = self.arm.jacobian(q)[0]
-            J_phi = (self.sign * Jx)[None, :]
-            J_plus, _, Q = projections(J_phi)
-            dJ_phi = (self.sign * self.arm.jacobian_dot(q, dq_o)[0])[None, :]
-            dJ_plus, dQ = projections_dot(J_phi, dJ_phi)  # along q'_o (spec 000.2)
+            j, J_plus, Q, dJ_plus, dQ = self._constraint_terms(q, dq_o)
+            B = self._B
             dlam = lam - lam_d  # (8)
-            phi_f = g["B"] * self.w  # (13)
-            zeta = -g["A"] * phi_f + g["B"] * dlam  # (14)
-            dp = self.sign * (self.arm.fk(q)[0] + self.offset[0] - self.plane)  # (7), p_d = 0
-            b_force = -g["beta"] * dp + g["xi_bar"] * phi_f + g["xi"] * self.dF
-            J_plus = J_plus[:, 0]
-            dJ_plus = dJ_plus[:, 0]
+            phi_f = B * self.w  # (13)
+            zeta = -self._A * phi_f + B * dlam  # (14)
+            x = float(self.arm.fk(q)[0])
+            dp = self.sign * (x + self._offset_x - self.plane)  # (7), p_d = 0
+            b_force = -self._beta * dp + self._xi_bar * phi_f + self._xi * self.dF
             dq_r = Q @ a_pos + J_plus * b_force  # (9)
             ddq_r = (
                 Q @ (ddq_d - k * (dq_hat - dq_d))
-                + J_plus * (g["xi_bar"] * zeta + g["xi"] * dlam)  # p'' - beta dp' = 0
+                + J_plus * (self._xi_bar * zeta + self._xi * dlam)  # p'' - beta dp' = 0
                 + dQ @ a_pos
                 + dJ_plus * b_force
             )  # (18) [R]
-            f_term = J_phi[0] * (lam_d + zeta / g["B"] - g["K_F"] * self.dF)
-        else:
-            dlam = zeta = 0.0
-            dq_r = a_pos  # free motion: Q = I, J_phi = 0
-            ddq_r = ddq_d - k * (dq_hat - dq_d)
-            f_term = np.zeros(3)
-        tau = self.arm.inverse_dynamics(q, dq_r, ddq_r) - K_R * (dq_o - dq_r) - f_term  # (21)
-        # integrate the observer (23)-(24), the filter (12) and the force integral (11)
-        if self.velocity == "observer":
-            self.q_hat = self.q_hat + T * dq_hat
-            self.v = self.v + T * (ddq_r + kd * k * z)
-        if constrained:
-            eA = np.exp(-g["A"] * T)
-            self.w = eA * self.w + (1.0 - eA) / g["A"] * dlam
+            f_term = j * (lam_d + zeta / B - self._K_F * self.dF)  # J_phi^T (...)
+            tau = (
+                self.arm.inverse_dynamics(q, dq_r, ddq_r) - self._K_R * (dq_o - dq_r) - f_term
+            )  # (21)
+            eA = self._eA  # the filter (12) and the force integral (11)
+            self.w = eA * self.w + self._eA_gain * dlam
             self.dF = self.dF + T * dlam
+        else:  # free motion: Q = I, J_phi = 0
+            dq_r = a_pos
+            ddq_r = ddq_d - k * (dq_hat - dq_d)
+            tau = self.arm.inverse_dynamics(q, dq_r, ddq_r) - self._K_R * (dq_o - dq_r)  # (21)
+        if observer:  # integrate the observer (23)-(24)
+            self.q_hat = self.q_hat + T * dq_hat
+            self.v = self.v + T * (ddq_r + self._kd_k * z)
         self.z = z
         self.dq_o = dq_o
         return tau
@@ -214,39 +243,53 @@ class CooperativeObserverPolicy(Policy):
                 context["dt"],
                 self._arm_gains(i + 1),
                 velocity=self.velocity,
-                filter_tc=float(self.gains.get("velocity_filter_tc", 0.02)),
+                filter_tc=self._filter_tc(),
             )
             law.reset(arm["q0"])
             self.laws.append(law)
-        self.limits = [np.asarray(a["model"].torque_limit, float) for a in context["arms"]]
+        self.limits = np.concatenate(
+            [np.asarray(a["model"].torque_limit, float) for a in context["arms"]]
+        )
         self.shared = bool(context.get("shared_sensor", False))
         self._diag = context.get("diagnostics")
+
+    def _filter_tc(self):
+        return float(self.gains.get("velocity_filter_tc", 0.02))
+
+    def set_gains(self, **gains) -> None:
+        """Also mid-episode (e.g. under the GainSchedule wrapper): the laws take them at once."""
+        super().set_gains(**gains)
+        for i, law in enumerate(getattr(self, "laws", ())):
+            law.filter_tc = self._filter_tc()
+            law.set_gains(self._arm_gains(i + 1))
 
     def act(self, obs):
         q = np.asarray(obs["q"], float)
         lam = np.asarray(obs["force"], float)
+        x_ref, dx_ref, ddx_ref = obs["x_ref"], obs["dx_ref"], obs["ddx_ref"]
+        f_ref = obs["force_ref"]
         constrained = bool(obs["constrained"][0] > 0.5)
-        actions = []
+        taus = []
         for i, law in enumerate(self.laws):
             s = slice(3 * i, 3 * i + 3)
-            lam_i = lam[0] if self.shared else lam[i]
-            tau = law.torque(
-                q[s],
-                lam_i,
-                obs["x_ref"][s],
-                obs["dx_ref"][s],
-                obs["ddx_ref"][s],
-                float(obs["force_ref"][i]),
-                constrained,
+            taus.append(
+                law.torque(
+                    q[s],
+                    float(lam[0] if self.shared else lam[i]),
+                    x_ref[s],
+                    dx_ref[s],
+                    ddx_ref[s],
+                    float(f_ref[i]),
+                    constrained,
+                )
             )
-            actions.append(torque_to_action(tau, self.limits[i]))
         if self._diag is not None:  # write-only diagnostics for the env's log (Fig. 5)
             no_observer = self.velocity != "observer"
             self._diag(
                 z=None if no_observer else np.concatenate([law.z for law in self.laws]),
                 dq_o=np.concatenate([law.dq_o for law in self.laws]),
             )
-        return np.concatenate(actions)
+        return torque_to_action(np.concatenate(taus), self.limits)
 
 
 class CooperativeNumdiffPolicy(CooperativeObserverPolicy):

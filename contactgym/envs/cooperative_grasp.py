@@ -95,11 +95,13 @@ instant, plus Gaussian noise (std ``force_noise``).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from gymnasium import spaces
 
 from ..models.arms import PAD_RADIUS, AnthropomorphicModel, spatial_a255_spec, spatial_a465_spec
-from ..models.trajectories import cooperative_force, quintic, quintic_segment
+from ..models.trajectories import cooperative_force, quintic_scalar
 from ..sim import ContactSensor, PhysicsSettings, Robot
 from .base import ContactEnv, torque_action_space, vector_box
 
@@ -128,6 +130,9 @@ class GraspSchedule:
         self.grasp = [np.array([B1, 0.0, self.z_g]), np.array([B2, 0.0, self.z_g])]
         self.top = [np.array([B1, 0.0, Z_TOP]), np.array([B2, 0.0, Z_TOP])]
         self.start = [self.grasp[0] - [START_OFFSET, 0, 0], self.grasp[1] + [START_OFFSET, 0, 0]]
+        self._grasp_f, self._top_f, self._start_f = (
+            [tuple(float(v) for v in p) for p in pts] for pts in (self.grasp, self.top, self.start)
+        )
         if kind == "full":
             self.duration, self.circle = 80.0 * self.scale, (20.0 * self.scale, 60.0 * self.scale)
             self.lift_time = 15.0 * self.scale
@@ -151,36 +156,46 @@ class GraspSchedule:
         return cooperative_force(self._u(t))[0]
 
     def _circle(self, u, t0):
-        s, ds, dds = quintic(u, t0, t0 + 40.0)
-        th, dth, ddth = 2 * np.pi * s, 2 * np.pi * ds, 2 * np.pi * dds
-        y, z = RADIUS * np.sin(th), Z_TOP - RADIUS + RADIUS * np.cos(th)
-        dy, dz = RADIUS * np.cos(th) * dth, -RADIUS * np.sin(th) * dth
-        ddy = -RADIUS * np.sin(th) * dth**2 + RADIUS * np.cos(th) * ddth
-        ddz = -RADIUS * np.cos(th) * dth**2 - RADIUS * np.sin(th) * ddth
-        return np.array([y, z]), np.array([dy, dz]), np.array([ddy, ddz])
+        """(y, z) of the circle and their derivatives, plain floats (6,)."""
+        s, ds, dds = quintic_scalar(u - t0, 40.0)
+        th, dth, ddth = 2 * math.pi * s, 2 * math.pi * ds, 2 * math.pi * dds
+        sin, cos = math.sin(th), math.cos(th)
+        y, z = RADIUS * sin, Z_TOP - RADIUS + RADIUS * cos
+        dy, dz = RADIUS * cos * dth, -RADIUS * sin * dth
+        ddy = -RADIUS * sin * dth**2 + RADIUS * cos * ddth
+        ddz = -RADIUS * cos * dth**2 - RADIUS * sin * ddth
+        return y, z, dy, dz, ddy, ddz
+
+    @staticmethod
+    def _segment(u, t0, tf, start, end):
+        """Quintic from ``start`` to ``end`` (3-tuples of floats) over [t0, tf]: the operations of
+        :func:`~contactgym.models.trajectories.quintic_segment` on plain floats."""
+        s, ds, dds = quintic_scalar(u - t0, tf - t0)
+        d = [end[a] - start[a] for a in range(3)]
+        return [start[a] + s * d[a] for a in range(3)], [ds * v for v in d], [dds * v for v in d]
 
     def _arm(self, i, u):
-        g, top, st = self.grasp[i], self.top[i], self.start[i]
-        zero = np.zeros(3)
+        """Pad i's (x, dx/du, d2x/du2) at paper time u, lists of floats."""
+        g, top, st = self._grasp_f[i], self._top_f[i], self._start_f[i]
         if u < 10.0:
-            return quintic_segment(u, 0.0, 8.0, st, g)
+            return self._segment(u, 0.0, 8.0, st, g)
         if u < 15.0:
-            return g.copy(), zero, zero.copy()
+            return list(g), [0.0] * 3, [0.0] * 3
         if u < 20.0:
-            return quintic_segment(u, 15.0, 20.0, g, top)
+            return self._segment(u, 15.0, 20.0, g, top)
         if u < 60.0:
-            p, dp, ddp = self._circle(u, 20.0)
-            return np.r_[g[0], p], np.r_[0.0, dp], np.r_[0.0, ddp]
+            y, z, dy, dz, ddy, ddz = self._circle(u, 20.0)
+            return [g[0], y, z], [0.0, dy, dz], [0.0, ddy, ddz]
         if u < 70.0:
-            return quintic_segment(u, 60.0, 65.0, top, g)
-        return quintic_segment(u, 70.0, 78.0, g, st)
+            return self._segment(u, 60.0, 65.0, top, g)
+        return self._segment(u, 70.0, 78.0, g, st)
 
     def __call__(self, t):
         u = self._u(t)
-        parts = [self._arm(i, u) for i in range(2)]
-        x = np.concatenate([p[0] for p in parts])
-        dx = np.concatenate([p[1] for p in parts]) / self.scale
-        ddx = np.concatenate([p[2] for p in parts]) / self.scale**2
+        (x1, dx1, ddx1), (x2, dx2, ddx2) = self._arm(0, u), self._arm(1, u)
+        x = np.array(x1 + x2)
+        dx = np.array(dx1 + dx2) / self.scale
+        ddx = np.array(ddx1 + ddx2) / self.scale**2
         f = self.force(t)
         return x, dx, ddx, np.array([f, f]), self.is_constrained(t)
 
@@ -331,7 +346,13 @@ class CooperativeGraspEnv(ContactEnv):
             )
             self.table_top = None
         self.sensors = [ContactSensor(w, r.body, r.tip_link, self.box) for r in self.robots]
-        self._acc = np.zeros(6)  # substep-averaged contact force of the control period
+        # hot-path queries bound once (BulletClient builds a new partial at every attribute access)
+        self._contact_points = c.getContactPoints
+        self._box_pose = c.getBasePositionAndOrientation
+        self._pad_queries = [
+            {"bodyA": r.body, "linkIndexA": r.tip_link, "bodyB": self.box} for r in self.robots
+        ]
+        self._acc = [0.0] * 6  # substep sum of the contact forces of the control period
         self._acc_n = 0
         self._acc_depth = 0.0
         self._substep = 0
@@ -355,19 +376,21 @@ class CooperativeGraspEnv(ContactEnv):
         an ideal anti-aliasing filter; the first pre-step of a period has nothing new)."""
         if final:
             readings = [s.read() for s in self.sensors]
-            self._acc += np.concatenate([r.force for r in readings])
+            self._acc = np.array(self._acc) + np.concatenate([r.force for r in readings])
             self._acc_n += 1
             self._acc_depth = max(self._acc_depth, *(r.penetration for r in readings))
             self._readings = readings
         elif self._substep > 0:  # the same sum as ContactSensor.read, without its bookkeeping
-            get = self.world.client.getContactPoints
-            for i, r in enumerate(self.robots):
-                for c in get(bodyA=r.body, linkIndexA=r.tip_link, bodyB=self.box):
+            acc, get = self._acc, self._contact_points
+            for i, query in enumerate(self._pad_queries):
+                for c in get(**query):
                     n, t1, t2 = c[7], c[11], c[13]
                     fn, f1, f2 = c[9], c[10], c[12]
-                    for a in range(3):
-                        self._acc[3 * i + a] += fn * n[a] + f1 * t1[a] + f2 * t2[a]
-                    self._acc_depth = max(self._acc_depth, -c[8])
+                    acc[3 * i] += fn * n[0] + f1 * t1[0] + f2 * t2[0]
+                    acc[3 * i + 1] += fn * n[1] + f1 * t1[1] + f2 * t2[1]
+                    acc[3 * i + 2] += fn * n[2] + f1 * t1[2] + f2 * t2[2]
+                    if -c[8] > self._acc_depth:
+                        self._acc_depth = -c[8]
             self._acc_n += 1
         self._substep += 1
 
@@ -406,7 +429,7 @@ class CooperativeGraspEnv(ContactEnv):
             self._readings = [s.read() for s in self.sensors]
             f_xyz = np.concatenate([r.force for r in self._readings])
             self._depth = 0.0
-        self._acc[:] = 0.0
+        self._acc = [0.0] * 6
         self._acc_n = 0
         self._acc_depth = 0.0
         self._substep = 0
@@ -434,11 +457,12 @@ class CooperativeGraspEnv(ContactEnv):
         return obs
 
     def _check_drop(self, x, constrained):
-        box = np.asarray(self.world.client.getBasePositionAndOrientation(self.box)[0])
+        box = np.array(self._box_pose(self.box)[0])
         self._box = box
         if constrained and self.fixture is None:
             mid = 0.5 * (x[:3] + x[3:])
-            if np.linalg.norm(box[1:] - mid[1:]) > DROP_DISTANCE:
+            d = box[1:] - mid[1:]
+            if math.sqrt(d.dot(d)) > DROP_DISTANCE:  # = np.linalg.norm(d)
                 return True
         floor = self.table_top if self.table_top is not None else Z_TOP - 0.2
         return box[2] - BOX_SIZE[2] / 2 < floor - 0.02
@@ -477,15 +501,16 @@ class CooperativeGraspEnv(ContactEnv):
         D["t"].append(self.world.time)
         D["z"].append(np.full(6, np.nan) if z is None else np.asarray(z, float).copy())
         D["dq_o"].append(np.asarray(dq_o, float).copy())
-        D["dq"].append(self._state()[1])
+        D["dq"].append(self._dq_true)  # the state the observation was taken in
 
     def _reward(self, obs):
         if self._dropped:
             return -100.0
-        e = self._x - obs["x_ref"]
-        r = -(np.linalg.norm(e[:3]) + np.linalg.norm(e[3:])) / 0.01
+        e1, e2 = self._x[:3] - obs["x_ref"][:3], self._x[3:] - obs["x_ref"][3:]
+        r = -(math.sqrt(e1.dot(e1)) + math.sqrt(e2.dot(e2))) / 0.01  # = np.linalg.norm
         if obs["constrained"][0] > 0.5:
-            r -= np.sum(np.abs(self._lam_true - obs["force_ref"])) / 5.0
+            df = self._lam_true - obs["force_ref"]
+            r -= (abs(float(df[0])) + abs(float(df[1]))) / 5.0
         return float(r)
 
     def _task_done(self):
