@@ -3,12 +3,20 @@ spec 000.2 and short closed-loop runs of the controller-observer."""
 
 from __future__ import annotations
 
+import copy
+from types import SimpleNamespace
+
 import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
 import contactgym
+from contactgym.controllers.cooperative_observer import (
+    PAPER_GAINS,
+    CooperativeArmLaw,
+    CooperativeObserverPolicy,
+)
 from contactgym.envs.cooperative_grasp import (
     B1,
     B2,
@@ -175,6 +183,42 @@ def test_projection_identities_and_analytic_derivatives(i):
     np.testing.assert_allclose(dJ_plus, un * (plus[1] - minus[1]) / (2 * h), atol=1e-8)
     # d/dt (Q J^+) = 0 along any motion
     np.testing.assert_allclose(dQ @ J_plus + Q @ dJ_plus, 0.0, atol=1e-10)
+
+
+@pytest.mark.parametrize("i", [0, 1])
+def test_law_constraint_terms_are_the_projections_and_their_derivatives(i):
+    """The law's inline rank-1 J^+, Q, dJ^+, dQ are those of models.projections, bitwise."""
+    arm, sign = _models()[i], (-1.0, 1.0)[i]
+    law_gains = CooperativeObserverPolicy._arm_gains(SimpleNamespace(gains=PAPER_GAINS), i + 1)
+    law = CooperativeArmLaw(arm, sign, (B1, B2)[i], np.zeros(3), 0.009, law_gains)
+    q = arm.ik(np.array([(B1 - 0.02, B2 + 0.02)[i], 0.03, 0.55]))
+    u = np.array([0.3, -0.7, 0.45])
+    j, J_plus, Q, dJ_plus, dQ = law._constraint_terms(q, u)
+    J_phi = (sign * arm.jacobian(q)[0])[None, :]
+    ref_plus, _, ref_Q = projections(J_phi)
+    ref_dplus, ref_dQ = projections_dot(J_phi, (sign * arm.jacobian_dot(q, u)[0])[None, :])
+    assert np.array_equal(j, J_phi[0]) and np.array_equal(J_plus, ref_plus[:, 0])
+    assert np.array_equal(Q, ref_Q) and np.array_equal(dQ, ref_dQ)
+    assert np.array_equal(dJ_plus, ref_dplus[:, 0])
+
+
+def test_gains_set_mid_episode_reach_the_laws():
+    """set_gains between steps (the GainSchedule wrapper's route) changes the next torques."""
+    env = gym.make(ENV_ID, schedule="circle", time_scale=0.2)
+    obs, _ = env.reset(seed=0)
+    policy = contactgym.make_baseline(env, "observer")
+    policy.reset(seed=0)
+    for _ in range(5):
+        obs, *_ = env.step(policy(obs))
+    same, changed = (contactgym.make_baseline(env, "observer") for _ in range(2))
+    for twin in (same, changed):  # two copies of the policy in the middle of the episode
+        twin.reset(seed=0)
+        twin.laws = copy.deepcopy(policy.laws)
+    changed.set_gains(K_R1=(0.0, 0.0, 0.0), K_F=0.0)
+    assert changed.laws[0]._K_R.tolist() == [0.0, 0.0, 0.0] and changed.laws[1]._K_F == 0.0
+    action = policy(obs)
+    assert np.array_equal(same(obs), action) and not np.array_equal(changed(obs), action)
+    env.close()
 
 
 # ---------------------------------------------------------------------- force readout oracle
