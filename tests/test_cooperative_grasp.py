@@ -185,21 +185,92 @@ def test_projection_identities_and_analytic_derivatives(i):
     np.testing.assert_allclose(dQ @ J_plus + Q @ dJ_plus, 0.0, atol=1e-10)
 
 
+class _TranscribedLaw:
+    """Paper 000's (9)-(24) transcribed with numpy matrices (projections, projections_dot): the
+    oracle of the law's unrolled plain-float step."""
+
+    def __init__(self, arm, sign, plane, offset, T, g, velocity, filter_tc=0.02):
+        self.arm, self.sign, self.plane, self.offset, self.T, self.g = (
+            arm, sign, plane, offset, T, g,
+        )  # fmt: skip
+        self.velocity, self.alpha = velocity, T / (T + filter_tc)
+
+    def reset(self, q0):
+        self.q_hat, self.v, self.q_prev, self.dq_filt = np.array(q0), np.zeros(3), q0, np.zeros(3)
+        self.w = self.dF = 0.0
+
+    def torque(self, q, lam, x_d, dx_d, ddx_d, lam_d, constrained):
+        arm, g, T, k, kd = self.arm, self.g, self.T, self.g["Lambda"], self.g["k_d"]
+        q_d = arm.ik(x_d - self.offset)
+        J = arm.jacobian(q_d)
+        dq_d = np.linalg.solve(J, dx_d)
+        ddq_d = np.linalg.solve(J, ddx_d - arm.jacobian_dot(q_d, dq_d) @ dq_d)
+        if self.velocity == "observer":
+            z = q - self.q_hat  # (6)
+            dq_hat = self.v + (k + kd) * z  # (23)
+            dq_o = dq_hat - k * z  # (15)
+        else:
+            self.dq_filt = self.dq_filt + self.alpha * ((q - self.q_prev) / T - self.dq_filt)
+            self.q_prev = self.q_hat = q
+            z, dq_hat, dq_o = np.zeros(3), self.dq_filt, self.dq_filt
+        a_pos = dq_d - k * (self.q_hat - q_d)
+        r_acc = ddq_d - k * (dq_hat - dq_d)
+        if constrained:
+            J_phi = (self.sign * arm.jacobian(q)[0])[None, :]
+            J_plus, _, Q = projections(J_phi)
+            dJ_phi = (self.sign * arm.jacobian_dot(q, dq_o)[0])[None, :]
+            dJ_plus, dQ = projections_dot(J_phi, dJ_phi)
+            dlam = lam - lam_d
+            phi_f = g["B"] * self.w
+            zeta = -g["A"] * phi_f + g["B"] * dlam
+            dp = self.sign * (arm.fk(q)[0] + self.offset[0] - self.plane)
+            b = -g["beta"] * dp + g["xi_bar"] * phi_f + g["xi"] * self.dF
+            dq_r = Q @ a_pos + J_plus[:, 0] * b  # (9)
+            ddq_r = (
+                Q @ r_acc
+                + J_plus[:, 0] * (g["xi_bar"] * zeta + g["xi"] * dlam)
+                + dQ @ a_pos
+                + dJ_plus[:, 0] * b
+            )  # (18)
+            f_term = J_phi[0] * (lam_d + zeta / g["B"] - g["K_F"] * self.dF)
+            eA = np.exp(-g["A"] * T)
+            self.w = eA * self.w + (1.0 - eA) / g["A"] * dlam
+            self.dF = self.dF + T * dlam
+        else:
+            dq_r, ddq_r, f_term = a_pos, r_acc, np.zeros(3)
+        tau = arm.inverse_dynamics(q, dq_r, ddq_r) - g["K_R"] * (dq_o - dq_r) - f_term  # (21)
+        if self.velocity == "observer":
+            self.q_hat = self.q_hat + T * dq_hat
+            self.v = self.v + T * (ddq_r + kd * k * z)
+        return tau
+
+
+@pytest.mark.parametrize("velocity", ["observer", "numdiff"])
 @pytest.mark.parametrize("i", [0, 1])
-def test_law_constraint_terms_are_the_projections_and_their_derivatives(i):
-    """The law's inline rank-1 J^+, Q, dJ^+, dQ are those of models.projections, bitwise."""
+def test_law_step_is_the_transcribed_equations(i, velocity):
+    """The law's unrolled plain-float step (Q a = a - J^+ (j a), rank-1 dJ^+ and dQ applied
+    to vectors) gives the torques and observer states of the matrix transcription of (9)-(24)
+    over free and constrained steps."""
     arm, sign = _models()[i], (-1.0, 1.0)[i]
-    law_gains = CooperativeObserverPolicy._arm_gains(SimpleNamespace(gains=PAPER_GAINS), i + 1)
-    law = CooperativeArmLaw(arm, sign, (B1, B2)[i], np.zeros(3), 0.009, law_gains)
-    q = arm.ik(np.array([(B1 - 0.02, B2 + 0.02)[i], 0.03, 0.55]))
-    u = np.array([0.3, -0.7, 0.45])
-    j, J_plus, Q, dJ_plus, dQ = law._constraint_terms(q, u)
-    J_phi = (sign * arm.jacobian(q)[0])[None, :]
-    ref_plus, _, ref_Q = projections(J_phi)
-    ref_dplus, ref_dQ = projections_dot(J_phi, (sign * arm.jacobian_dot(q, u)[0])[None, :])
-    assert np.array_equal(j, J_phi[0]) and np.array_equal(J_plus, ref_plus[:, 0])
-    assert np.array_equal(Q, ref_Q) and np.array_equal(dQ, ref_dQ)
-    assert np.array_equal(dJ_plus, ref_dplus[:, 0])
+    gains = CooperativeObserverPolicy._arm_gains(SimpleNamespace(gains=PAPER_GAINS), i + 1)
+    args = (arm, sign, (B1, B2)[i], np.array([(0.02, -0.02)[i], 0.0, 0.0]), 0.009, gains)
+    law, ref = CooperativeArmLaw(*args, velocity=velocity), _TranscribedLaw(*args, velocity)
+    rng = np.random.default_rng(i)
+    x0 = np.array([(B1, B2)[i], 0.03, 0.55])
+    q = arm.ik(x0 - args[3])
+    law.reset(q)
+    ref.reset(q)
+    for step in range(40):
+        q = q + rng.normal(0.0, 2e-3, 3)
+        x_d = x0 + 0.01 * np.sin(0.1 * step + np.arange(3))
+        dx_d, ddx_d = rng.normal(0.0, 0.05, 3), rng.normal(0.0, 0.5, 3)
+        lam, lam_d, constrained = 10.0 + rng.normal(), 10.0, step >= 10
+        tau = law.torque(q.tolist(), lam, x_d, dx_d, ddx_d, lam_d, constrained)
+        np.testing.assert_allclose(tau, ref.torque(q, lam, x_d, dx_d, ddx_d, lam_d, constrained),
+                                   rtol=1e-9, atol=1e-9)  # fmt: skip
+        np.testing.assert_allclose(law.q_hat, ref.q_hat, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose([law.w, law.dF], [ref.w, ref.dF], rtol=1e-12, atol=1e-15)
+    assert law.constrained and np.any(law.dq_o != 0.0)
 
 
 def test_gains_set_mid_episode_reach_the_laws():
@@ -215,7 +286,7 @@ def test_gains_set_mid_episode_reach_the_laws():
         twin.reset(seed=0)
         twin.laws = copy.deepcopy(policy.laws)
     changed.set_gains(K_R1=(0.0, 0.0, 0.0), K_F=0.0)
-    assert changed.laws[0]._K_R.tolist() == [0.0, 0.0, 0.0] and changed.laws[1]._K_F == 0.0
+    assert not np.any(changed.laws[0].g["K_R"]) and changed.laws[1].g["K_F"] == 0.0
     action = policy(obs)
     assert np.array_equal(same(obs), action) and not np.array_equal(changed(obs), action)
     env.close()

@@ -28,12 +28,12 @@ the product C(q, v) v is the same for every factorisation of the Coriolis terms,
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
+from ..models.small import solve3
 from .base import Policy, torque_to_action
-
-_I3 = np.eye(3)
-_ZERO3 = np.zeros(3)  # z of "numdiff" (read only)
 
 
 class CooperativeArmLaw:
@@ -48,10 +48,10 @@ class CooperativeArmLaw:
         gains: dict with Lambda, K_R (3,), k_d, K_F, xi, xi_bar, A, B, beta.
         velocity: "observer" or "numdiff"; filter_tc: low-pass time constant of "numdiff" (s).
 
-    Each model quantity is computed once per step and shared by the controller and the observer
-    (J, J' at q along q'_o, J^+, Q and their derivatives, fk); the gain-derived constants are
-    formed once in :meth:`set_gains`. The floating-point operations are those of the plain
-    transcription of (9)-(24), in the same order, so the torques are bitwise the same.
+    The step runs on plain floats (numpy's per-call cost is many times the arithmetic on
+    3-vectors): the state q^, v and the filter are float lists, the gain-derived constants are
+    formed once in :meth:`set_gains`, and the rank-1 projections are applied as
+    Q a = a - J^+ (j . a) without forming Q. Each model quantity is evaluated once per step.
     """
 
     def __init__(
@@ -63,12 +63,12 @@ class CooperativeArmLaw:
         self.sign = float(sign)
         self.plane = float(plane)
         self.offset = np.asarray(pad_offset, float)
-        self._offset_x = float(self.offset[0])
+        self._offset = self.offset.tolist()
         self.dt = float(dt)
         self.velocity = velocity
         self.filter_tc = float(filter_tc)
         self.set_gains(gains)
-        self.q_hat = None
+        self._q_hat = None
 
     def set_gains(self, gains):
         """Take new gains (also mid-episode) and form the constants the step uses."""
@@ -77,96 +77,127 @@ class CooperativeArmLaw:
         self._k, self._kd = float(g["Lambda"]), float(g["k_d"])
         self._k_sum = self._k + self._kd  # (23): Lambda + k_d
         self._kd_k = self._kd * self._k  # (24): k_d Lambda
-        self._K_R = np.asarray(g["K_R"], float)
+        self._K_R = np.broadcast_to(np.asarray(g["K_R"], float), (3,)).tolist()
         self._K_F, self._xi, self._xi_bar = float(g["K_F"]), float(g["xi"]), float(g["xi_bar"])
         self._A, self._B, self._beta = float(g["A"]), float(g["B"]), float(g["beta"])
-        self._eA = np.exp(-self._A * T)  # exact discretisation of the filter (12)
+        self._eA = math.exp(-self._A * T)  # exact discretisation of the filter (12)
         self._eA_gain = (1.0 - self._eA) / self._A
         self._alpha = T / (T + self.filter_tc)  # "numdiff" low-pass
 
     def reset(self, q0):
-        self.q_hat = np.array(q0, float)  # initial q^ = q(0), v = 0 (spec 000.2)
-        self.v = np.zeros(3)
+        self._q_hat = [float(v) for v in q0]  # initial q^ = q(0), v = 0 (spec 000.2)
+        self._v = [0.0, 0.0, 0.0]
         self.w = 0.0
         self.dF = 0.0
         self.constrained = False
-        self.q_prev = np.array(q0, float)
-        self.dq_filt = np.zeros(3)
-        self.z = np.zeros(3)
-        self.dq_o = np.zeros(3)
+        self._q_prev = list(self._q_hat)
+        self._dq_filt = [0.0, 0.0, 0.0]
+        self._z = [0.0, 0.0, 0.0]
+        self._dq_o = [0.0, 0.0, 0.0]
+
+    # the observer's signals as (3,) arrays (diagnostics, tests)
+    q_hat = property(lambda self: np.array(self._q_hat), doc="Position estimate q^ (23).")
+    v = property(lambda self: np.array(self._v), doc="Observer state v (24).")
+    z = property(lambda self: np.array(self._z), doc="Observer error z = q - q^ (6).")
+    dq_o = property(lambda self: np.array(self._dq_o), doc="Velocity estimate q'_o (15).")
 
     def references(self, x_d, dx_d, ddx_d):
-        """q_d = IK(x_d), q'_d = J^-1 x'_d, q''_d = J^-1 (x''_d - J' q'_d) (spec 000.2)."""
-        q_d = self.arm.ik(x_d - self.offset)
-        J = self.arm.jacobian(q_d)
-        dq_d = np.linalg.solve(J, dx_d)
-        ddq_d = np.linalg.solve(J, ddx_d - self.arm.jacobian_dot(q_d, dq_d) @ dq_d)
+        """q_d = IK(x_d), q'_d = J^-1 x'_d, q''_d = J^-1 (x''_d - J' q'_d) (spec 000.2);
+        (3,) arrays."""
+        arm, o = self.arm, self._offset
+        x1, x2, x3 = np.asarray(x_d, float).tolist()
+        q_d = arm.ik((x1 - o[0], x2 - o[1], x3 - o[2]))
+        J = arm.jacobian(q_d)
+        dq_d = solve3(J, dx_d)
+        (a, b, c), (d, e, f), (g, h, i) = arm.jacobian_dot(q_d, dq_d).tolist()
+        u1, u2, u3 = dq_d.tolist()
+        r1, r2, r3 = np.asarray(ddx_d, float).tolist()
+        rhs = (r1 - (a * u1 + b * u2 + c * u3), r2 - (d * u1 + e * u2 + f * u3))
+        ddq_d = solve3(J, (*rhs, r3 - (g * u1 + h * u2 + i * u3)))
         return q_d, dq_d, ddq_d
 
-    def _constraint_terms(self, q, dq_o):
-        """J_phi = sign J_x(q) (1 x 3, kept as the row j), J^+ = j^T (j j^T)^-1, Q = I - J^+ j
-        (2.19-2.21) and their derivatives along q'_o (spec 000.2): dJ^+ = dj^T S - J^+ X S with
-        S = (j j^T)^-1, X = dj j^T + j dj^T; dQ = -(dJ^+ j + J^+ dj)."""
-        arm, sign = self.arm, self.sign
-        j = sign * arm.jacobian(q)[0]
-        dj = sign * arm.jacobian_dot(q, dq_o)[0]
-        S = 1.0 / j.dot(j)
-        J_plus = j * S
-        Q = _I3 - np.multiply.outer(J_plus, j)
-        dJ_plus = dj * S - J_plus * (dj.dot(j) + j.dot(dj)) * S
-        dQ = -(np.multiply.outer(dJ_plus, j) + np.multiply.outer(J_plus, dj))
-        return j, J_plus, Q, dJ_plus, dQ
-
     def torque(self, q, lam, x_d, dx_d, ddx_d, lam_d, constrained):
+        """Joint torques (3 floats) of (21) for joint positions ``q`` (3 floats) and the normal
+        force ``lam``; advances the observer (23)-(24), the filter (12) and the integral (11).
+        3-vectors are unrolled into their components (a comprehension costs more than the
+        arithmetic here)."""
         k, T = self._k, self.dt
         if constrained and not self.constrained:
             self.w, self.dF = 0.0, 0.0  # contact onset: w = 0, dF = 0 (spec 000.2)
         self.constrained = constrained
         q_d, dq_d, ddq_d = self.references(x_d, dx_d, ddx_d)
+        qd1, qd2, qd3 = q_d.tolist()
+        vd1, vd2, vd3 = dq_d.tolist()
+        ad1, ad2, ad3 = ddq_d.tolist()
+        q1, q2, q3 = q
         observer = self.velocity == "observer"
         if observer:
-            z = q - self.q_hat  # (6)
-            dq_hat = self.v + self._k_sum * z  # (23)
-            dq_o = dq_hat - k * z  # (15) [R]
-        else:
-            self.dq_filt = self.dq_filt + self._alpha * ((q - self.q_prev) / T - self.dq_filt)
-            self.q_prev = q.copy()
-            self.q_hat = q.copy()
-            z = _ZERO3
-            dq_hat = dq_o = self.dq_filt
-        a_pos = dq_d - k * (self.q_hat - q_d)
+            ksum, (h1, h2, h3), (v1, v2, v3) = self._k_sum, self._q_hat, self._v
+            z1, z2, z3 = q1 - h1, q2 - h2, q3 - h3  # (6)
+            e1, e2, e3 = v1 + ksum * z1, v2 + ksum * z2, v3 + ksum * z3  # q^' (23)
+            o1, o2, o3 = e1 - k * z1, e2 - k * z2, e3 - k * z3  # q'_o (15) [R]
+        else:  # q^ = q, z = 0, q'_o = q^' = low-passed backward difference
+            (p1, p2, p3), (f1, f2, f3), al = self._q_prev, self._dq_filt, self._alpha
+            e1 = o1 = f1 + al * ((q1 - p1) / T - f1)
+            e2 = o2 = f2 + al * ((q2 - p2) / T - f2)
+            e3 = o3 = f3 + al * ((q3 - p3) / T - f3)
+            self._dq_filt, self._q_prev = [o1, o2, o3], [q1, q2, q3]
+            (h1, h2, h3) = self._q_hat = [q1, q2, q3]
+            z1 = z2 = z3 = 0.0
+        # motion terms of (9), (18): a = q'_d - Lambda (q^ - q_d), r = q''_d - Lambda (q^' - q'_d)
+        a1, a2, a3 = vd1 - k * (h1 - qd1), vd2 - k * (h2 - qd2), vd3 - k * (h3 - qd3)
+        r1, r2, r3 = ad1 - k * (e1 - vd1), ad2 - k * (e2 - vd2), ad3 - k * (e3 - vd3)
         if constrained:
-            j, J_plus, Q, dJ_plus, dQ = self._constraint_terms(q, dq_o)
-            B = self._B
+            arm, sign, B = self.arm, self.sign, self._B
+            # J_phi = sign J_x(q) (the row j), J^+ = j^T (j j^T)^-1, Q = I - J^+ j (2.19-2.21)
+            # and their derivatives along q'_o (spec 000.2): with S = (j j^T)^-1,
+            # dJ^+ = dj^T S - J^+ (dj j^T + j dj^T) S, dQ = -(dJ^+ j + J^+ dj)
+            j1, j2, j3 = (sign * v for v in arm.jacobian(q)[0].tolist())
+            g1, g2, g3 = (sign * v for v in arm.jacobian_dot(q, (o1, o2, o3))[0].tolist())
+            S = 1.0 / (j1 * j1 + j2 * j2 + j3 * j3)
+            X = 2.0 * (g1 * j1 + g2 * j2 + g3 * j3)
+            p1, p2, p3 = j1 * S, j2 * S, j3 * S  # J^+
+            n1, n2, n3 = (g1 - p1 * X) * S, (g2 - p2 * X) * S, (g3 - p3 * X) * S  # dJ^+
             dlam = lam - lam_d  # (8)
             phi_f = B * self.w  # (13)
             zeta = -self._A * phi_f + B * dlam  # (14)
-            x = float(self.arm.fk(q)[0])
-            dp = self.sign * (x + self._offset_x - self.plane)  # (7), p_d = 0
+            dp = sign * (float(arm.fk(q)[0]) + self._offset[0] - self.plane)  # (7), p_d = 0
             b_force = -self._beta * dp + self._xi_bar * phi_f + self._xi * self.dF
-            dq_r = Q @ a_pos + J_plus * b_force  # (9)
-            ddq_r = (
-                Q @ (ddq_d - k * (dq_hat - dq_d))
-                + J_plus * (self._xi_bar * zeta + self._xi * dlam)  # p'' - beta dp' = 0
-                + dQ @ a_pos
-                + dJ_plus * b_force
-            )  # (18) [R]
-            f_term = j * (lam_d + zeta / B - self._K_F * self.dF)  # J_phi^T (...)
-            tau = (
-                self.arm.inverse_dynamics(q, dq_r, ddq_r) - self._K_R * (dq_o - dq_r) - f_term
-            )  # (21)
+            # (9): Q a + J^+ b = a + J^+ (b - j a)
+            c1 = b_force - (j1 * a1 + j2 * a2 + j3 * a3)
+            # (18) [R]: Q r + J^+ (xi_bar zeta + xi dlam) + dQ a + dJ^+ b   (p'' - beta dp' = 0)
+            #         = r + J^+ (xi_bar zeta + xi dlam - j r - dj a) + dJ^+ (b - j a)
+            c2 = (
+                self._xi_bar * zeta
+                + self._xi * dlam
+                - (j1 * r1 + j2 * r2 + j3 * r3)
+                - (g1 * a1 + g2 * a2 + g3 * a3)
+            )
+            dq_r = (a1 + p1 * c1, a2 + p2 * c1, a3 + p3 * c1)
+            ddq_r = (r1 + p1 * c2 + n1 * c1, r2 + p2 * c2 + n2 * c1, r3 + p3 * c2 + n3 * c1)
+            f_c = lam_d + zeta / B - self._K_F * self.dF  # J_phi^T f_c in (21)
+            f_term = (j1 * f_c, j2 * f_c, j3 * f_c)
             eA = self._eA  # the filter (12) and the force integral (11)
             self.w = eA * self.w + self._eA_gain * dlam
             self.dF = self.dF + T * dlam
         else:  # free motion: Q = I, J_phi = 0
-            dq_r = a_pos
-            ddq_r = ddq_d - k * (dq_hat - dq_d)
-            tau = self.arm.inverse_dynamics(q, dq_r, ddq_r) - self._K_R * (dq_o - dq_r)  # (21)
+            dq_r, ddq_r, f_term = (a1, a2, a3), (r1, r2, r3), (0.0, 0.0, 0.0)
+        t1, t2, t3 = self.arm.inverse_dynamics(q, dq_r, ddq_r).tolist()
+        (K1, K2, K3), (y1, y2, y3), (u1, u2, u3) = self._K_R, dq_r, ddq_r
+        tau = [  # (21)
+            t1 - K1 * (o1 - y1) - f_term[0],
+            t2 - K2 * (o2 - y2) - f_term[1],
+            t3 - K3 * (o3 - y3) - f_term[2],
+        ]
         if observer:  # integrate the observer (23)-(24)
-            self.q_hat = self.q_hat + T * dq_hat
-            self.v = self.v + T * (ddq_r + self._kd_k * z)
-        self.z = z
-        self.dq_o = dq_o
+            kd_k = self._kd_k
+            self._q_hat = [h1 + T * e1, h2 + T * e2, h3 + T * e3]
+            self._v = [
+                v1 + T * (u1 + kd_k * z1),
+                v2 + T * (u2 + kd_k * z2),
+                v3 + T * (u3 + kd_k * z3),
+            ]
+        self._z, self._dq_o = [z1, z2, z3], [o1, o2, o3]
         return tau
 
 
@@ -264,32 +295,30 @@ class CooperativeObserverPolicy(Policy):
             law.set_gains(self._arm_gains(i + 1))
 
     def act(self, obs):
-        q = np.asarray(obs["q"], float)
-        lam = np.asarray(obs["force"], float)
+        q = np.asarray(obs["q"], float).tolist()
+        lam = np.asarray(obs["force"], float).tolist()
         x_ref, dx_ref, ddx_ref = obs["x_ref"], obs["dx_ref"], obs["ddx_ref"]
         f_ref = obs["force_ref"]
         constrained = bool(obs["constrained"][0] > 0.5)
-        taus = []
+        tau = []
         for i, law in enumerate(self.laws):
             s = slice(3 * i, 3 * i + 3)
-            taus.append(
-                law.torque(
-                    q[s],
-                    float(lam[0] if self.shared else lam[i]),
-                    x_ref[s],
-                    dx_ref[s],
-                    ddx_ref[s],
-                    float(f_ref[i]),
-                    constrained,
-                )
+            tau += law.torque(
+                q[s],
+                lam[0] if self.shared else lam[i],
+                x_ref[s],
+                dx_ref[s],
+                ddx_ref[s],
+                float(f_ref[i]),
+                constrained,
             )
         if self._diag is not None:  # write-only diagnostics for the env's log (Fig. 5)
             no_observer = self.velocity != "observer"
             self._diag(
-                z=None if no_observer else np.concatenate([law.z for law in self.laws]),
-                dq_o=np.concatenate([law.dq_o for law in self.laws]),
+                z=None if no_observer else np.array([v for law in self.laws for v in law._z]),
+                dq_o=np.array([v for law in self.laws for v in law._dq_o]),
             )
-        return torque_to_action(np.concatenate(taus), self.limits)
+        return torque_to_action(np.array(tau), self.limits)
 
 
 class CooperativeNumdiffPolicy(CooperativeObserverPolicy):

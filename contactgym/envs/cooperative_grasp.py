@@ -174,8 +174,9 @@ class GraspSchedule:
         d = [end[a] - start[a] for a in range(3)]
         return [start[a] + s * d[a] for a in range(3)], [ds * v for v in d], [dds * v for v in d]
 
-    def _arm(self, i, u):
-        """Pad i's (x, dx/du, d2x/du2) at paper time u, lists of floats."""
+    def _arm(self, i, u, circle):
+        """Pad i's (x, dx/du, d2x/du2) at paper time u, lists of floats; ``circle`` gives the
+        (y, z) part shared by both pads during the circle."""
         g, top, st = self._grasp_f[i], self._top_f[i], self._start_f[i]
         if u < 10.0:
             return self._segment(u, 0.0, 8.0, st, g)
@@ -184,7 +185,7 @@ class GraspSchedule:
         if u < 20.0:
             return self._segment(u, 15.0, 20.0, g, top)
         if u < 60.0:
-            y, z, dy, dz, ddy, ddz = self._circle(u, 20.0)
+            y, z, dy, dz, ddy, ddz = circle
             return [g[0], y, z], [0.0, dy, dz], [0.0, ddy, ddz]
         if u < 70.0:
             return self._segment(u, 60.0, 65.0, top, g)
@@ -192,10 +193,12 @@ class GraspSchedule:
 
     def __call__(self, t):
         u = self._u(t)
-        (x1, dx1, ddx1), (x2, dx2, ddx2) = self._arm(0, u), self._arm(1, u)
+        circle = self._circle(u, 20.0) if 20.0 <= u < 60.0 else None
+        (x1, dx1, ddx1), (x2, dx2, ddx2) = self._arm(0, u, circle), self._arm(1, u, circle)
+        sc, sc2 = self.scale, self.scale**2
         x = np.array(x1 + x2)
-        dx = np.array(dx1 + dx2) / self.scale
-        ddx = np.array(ddx1 + ddx2) / self.scale**2
+        dx = np.array([v / sc for v in dx1 + dx2])
+        ddx = np.array([v / sc2 for v in ddx1 + ddx2])
         f = self.force(t)
         return x, dx, ddx, np.array([f, f]), self.is_constrained(t)
 
@@ -261,6 +264,8 @@ class CooperativeGraspEnv(ContactEnv):
         self.planes = (B1, B2)
         # pad contact point = tip centre + offset (the pads face each other along x)
         self.offsets = [np.array([PAD_RADIUS, 0, 0]), np.array([-PAD_RADIUS, 0, 0])]
+        self._offsets6 = np.concatenate(self.offsets)
+        self._offset_f = [o.tolist() for o in self.offsets]
         self.limits = np.concatenate([m.torque_limit for m in self.models])
         self.action_space = torque_action_space(6)
         obs = {
@@ -349,6 +354,7 @@ class CooperativeGraspEnv(ContactEnv):
         # hot-path queries bound once (BulletClient builds a new partial at every attribute access)
         self._contact_points = c.getContactPoints
         self._box_pose = c.getBasePositionAndOrientation
+        self._joint_states = c.getJointStates
         self._pad_queries = [
             {"bodyA": r.body, "linkIndexA": r.tip_link, "bodyB": self.box} for r in self.robots
         ]
@@ -359,6 +365,7 @@ class CooperativeGraspEnv(ContactEnv):
         w.add_pre_step(self._accumulate)
         self.q0 = np.concatenate([r.state()[0] for r in self.robots])
         self._dropped = False
+        self._x_ref_last = None
         self._readings = [s.read() for s in self.sensors]
         self._depth = 0.0
         self._noise_draws()
@@ -401,22 +408,25 @@ class CooperativeGraspEnv(ContactEnv):
     # ------------------------------------------------------------------ step
     def _apply_action(self, a):
         tau = a * self.limits
-        self.robots[0].set_torques(tau[:3])
-        self.robots[1].set_torques(tau[3:])
+        torques = tau.tolist()
+        self.robots[0].set_torques(torques[:3])
+        self.robots[1].set_torques(torques[3:])
         self._tau = tau
-        t = self.world.time + self.world.dt * self.world.settings.steps_per_control
-        if self.fixture is not None and t >= self.schedule.lift_time - 1e-9:
-            self.world.client.removeConstraint(self.fixture)
-            self.fixture = None
+        if self.fixture is not None:
+            t = self.world.time + self.settings.control_dt
+            if t >= self.schedule.lift_time - 1e-9:
+                self.world.client.removeConstraint(self.fixture)
+                self.fixture = None
 
     def _state(self):
-        qs, dqs = zip(*(r.state() for r in self.robots), strict=True)
-        return np.concatenate(qs), np.concatenate(dqs)
+        """Joint positions and velocities of both arms, (6,) each: one query per arm."""
+        states = [s for r in self.robots for s in self._joint_states(r.body, r.joint_ids)]
+        return np.array([s[0] for s in states]), np.array([s[1] for s in states])
 
     def _pads(self, q):
-        return np.concatenate(
-            [self.models[i].fk(q[3 * i : 3 * i + 3]) + self.offsets[i] for i in range(2)]
-        )
+        """Pad contact points (6,) of joint positions q (6,)."""
+        m0, m1 = self.models
+        return np.array(m0.fk(q[:3]).tolist() + m1.fk(q[3:]).tolist()) + self._offsets6
 
     def _observe(self):
         q, dq = self._state()
@@ -472,9 +482,14 @@ class CooperativeGraspEnv(ContactEnv):
         x = self._pads(q)
         constrained = bool(obs["constrained"][0] > 0.5)
         self._dropped = self._dropped or self._check_drop(x, constrained)
-        q_ref = np.concatenate(
-            [self.models[i].ik(obs["x_ref"][3 * i : 3 * i + 3] - self.offsets[i]) for i in range(2)]
-        )
+        x_ref = obs["x_ref"].tolist()
+        if x_ref != self._x_ref_last:  # the IK of the reference changes only when it moves
+            (o1, o2) = self._offset_f
+            xs = [x_ref[a] - o1[a] for a in range(3)], [x_ref[3 + a] - o2[a] for a in range(3)]
+            m0, m1 = self.models
+            self._q_ref = np.array(m0.ik(xs[0]).tolist() + m1.ik(xs[1]).tolist())
+            self._x_ref_last = x_ref
+        q_ref = self._q_ref
         L = self._log
         L["t"].append(self.world.time)
         L["q"].append(q)
