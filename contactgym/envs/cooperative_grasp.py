@@ -191,16 +191,19 @@ class GraspSchedule:
             return self._segment(u, 60.0, 65.0, top, g)
         return self._segment(u, 70.0, 78.0, g, st)
 
-    def __call__(self, t):
+    def floats(self, t):
+        """:meth:`__call__` as lists of floats: x, dx, ddx (6 each), f_d (float), constrained."""
         u = self._u(t)
         circle = self._circle(u, 20.0) if 20.0 <= u < 60.0 else None
         (x1, dx1, ddx1), (x2, dx2, ddx2) = self._arm(0, u, circle), self._arm(1, u, circle)
         sc, sc2 = self.scale, self.scale**2
-        x = np.array(x1 + x2)
-        dx = np.array([v / sc for v in dx1 + dx2])
-        ddx = np.array([v / sc2 for v in ddx1 + ddx2])
-        f = self.force(t)
-        return x, dx, ddx, np.array([f, f]), self.is_constrained(t)
+        dx = [v / sc for v in dx1 + dx2]
+        ddx = [v / sc2 for v in ddx1 + ddx2]
+        return x1 + x2, dx, ddx, self.force(t), self.is_constrained(t)
+
+    def __call__(self, t):
+        x, dx, ddx, f, constrained = self.floats(t)
+        return np.array(x), np.array(dx), np.array(ddx), np.array([f, f]), constrained
 
 
 def _check_positive(name, v, low=0.0, high=np.inf, inclusive_low=False):
@@ -383,7 +386,8 @@ class CooperativeGraspEnv(ContactEnv):
         an ideal anti-aliasing filter; the first pre-step of a period has nothing new)."""
         if final:
             readings = [s.read() for s in self.sensors]
-            self._acc = np.array(self._acc) + np.concatenate([r.force for r in readings])
+            forces = readings[0].force.tolist() + readings[1].force.tolist()
+            self._acc = [a + f for a, f in zip(self._acc, forces, strict=True)]
             self._acc_n += 1
             self._acc_depth = max(self._acc_depth, *(r.penetration for r in readings))
             self._readings = readings
@@ -433,11 +437,12 @@ class CooperativeGraspEnv(ContactEnv):
         self._q_true, self._dq_true = q, dq
         if self._substep > 0:  # after a step: close the averaging window of this period
             self._accumulate(final=True)
-            f_xyz = self._acc / max(1, self._acc_n)
+            n = max(1, self._acc_n)
+            f_xyz = [v / n for v in self._acc]
             self._depth = self._acc_depth
         else:
             self._readings = [s.read() for s in self.sensors]
-            f_xyz = np.concatenate([r.force for r in self._readings])
+            f_xyz = self._readings[0].force.tolist() + self._readings[1].force.tolist()
             self._depth = 0.0
         self._acc = [0.0] * 6
         self._acc_n = 0
@@ -445,34 +450,36 @@ class CooperativeGraspEnv(ContactEnv):
         self._substep = 0
         self._lam_true = np.array([-f_xyz[0], f_xyz[3]])  # normal (x) components, compression +
         self._noise_draws()
-        f_noisy = f_xyz + self._noise
+        f_noisy = [f + e for f, e in zip(f_xyz, self._noise.tolist(), strict=True)]
         t = self.world.time
-        x_d, dx_d, ddx_d, f_d, constrained = self.schedule(t)
-        q_obs = q
+        x_d, dx_d, ddx_d, f_d, constrained = self.schedule.floats(t)
         if self.encoder_resolution > 0:
-            q_obs = np.round(q / self.encoder_resolution) * self.encoder_resolution
-        obs = {
-            "q": q_obs.astype(np.float64),
-            "force": np.array([-f_noisy[0], f_noisy[3]]),
+            q_obs = (np.round(q / self.encoder_resolution) * self.encoder_resolution).tolist()
+        else:
+            q_obs = q.tolist()
+        parts = {
+            "q": q_obs,
+            "force": [-f_noisy[0], f_noisy[3]],
             "force_xyz": f_noisy,
             "x_ref": x_d,
             "dx_ref": dx_d,
             "ddx_ref": ddx_d,
-            "force_ref": f_d,
-            "constrained": np.array([1.0 if constrained else 0.0]),
-            "time": np.array([t]),
+            "force_ref": [f_d, f_d],
+            "constrained": [1.0 if constrained else 0.0],
+            "time": [t],
         }
         if self.velocity_observed:
-            obs["dq"] = dq.copy()
-        return obs
+            parts["dq"] = dq.tolist()
+        flat = []  # one buffer, the entries are views into it (ContactEnv._pack)
+        for key, _ in self._obs_layout()[0]:
+            flat += parts[key]
+        return self._pack(np.array(flat))
 
     def _check_drop(self, x, constrained):
-        box = np.array(self._box_pose(self.box)[0])
-        self._box = box
+        box = self._box = self._box_pose(self.box)[0]  # (x, y, z) of the box centre
         if constrained and self.fixture is None:
-            mid = 0.5 * (x[:3] + x[3:])
-            d = box[1:] - mid[1:]
-            if math.sqrt(d.dot(d)) > DROP_DISTANCE:  # = np.linalg.norm(d)
+            x1, y1, z1, x2, y2, z2 = x.tolist()  # distance (y, z) to the pads' midpoint
+            if math.hypot(box[1] - 0.5 * (y1 + y2), box[2] - 0.5 * (z1 + z2)) > DROP_DISTANCE:
                 return True
         floor = self.table_top if self.table_top is not None else Z_TOP - 0.2
         return box[2] - BOX_SIZE[2] / 2 < floor - 0.02
