@@ -69,6 +69,7 @@ class CooperativeArmLaw:
         self.filter_tc = float(filter_tc)
         self.set_gains(gains)
         self._q_hat = None
+        self._ref_key = self._ref = None  # the last reference and its joint-space image
 
     def set_gains(self, gains):
         """Take new gains (also mid-episode) and form the constants the step uses."""
@@ -102,19 +103,23 @@ class CooperativeArmLaw:
     dq_o = property(lambda self: np.array(self._dq_o), doc="Velocity estimate q'_o (15).")
 
     def references(self, x_d, dx_d, ddx_d):
-        """q_d = IK(x_d), q'_d = J^-1 x'_d, q''_d = J^-1 (x''_d - J' q'_d) (spec 000.2);
-        (3,) arrays."""
+        """q_d = IK(x_d), q'_d = J^-1 x'_d, q''_d = J^-1 (x''_d - J' q'_d) (spec 000.2), as
+        lists of 3 floats; a pure function of the pad reference, so the last result is reused
+        while the reference holds still (the hold and press phases)."""
+        key = tuple(np.asarray(v, float).tolist() for v in (x_d, dx_d, ddx_d))
+        if key == self._ref_key:
+            return self._ref
         arm, o = self.arm, self._offset
-        x1, x2, x3 = np.asarray(x_d, float).tolist()
+        (x1, x2, x3), dx, (r1, r2, r3) = key
         q_d = arm.ik((x1 - o[0], x2 - o[1], x3 - o[2]))
         J = arm.jacobian(q_d)
-        dq_d = solve3(J, dx_d)
+        dq_d = solve3(J, dx)
         (a, b, c), (d, e, f), (g, h, i) = arm.jacobian_dot(q_d, dq_d).tolist()
         u1, u2, u3 = dq_d.tolist()
-        r1, r2, r3 = np.asarray(ddx_d, float).tolist()
         rhs = (r1 - (a * u1 + b * u2 + c * u3), r2 - (d * u1 + e * u2 + f * u3))
         ddq_d = solve3(J, (*rhs, r3 - (g * u1 + h * u2 + i * u3)))
-        return q_d, dq_d, ddq_d
+        self._ref_key, self._ref = key, (q_d.tolist(), [u1, u2, u3], ddq_d.tolist())
+        return self._ref
 
     def torque(self, q, lam, x_d, dx_d, ddx_d, lam_d, constrained):
         """Joint torques (3 floats) of (21) for joint positions ``q`` (3 floats) and the normal
@@ -125,10 +130,7 @@ class CooperativeArmLaw:
         if constrained and not self.constrained:
             self.w, self.dF = 0.0, 0.0  # contact onset: w = 0, dF = 0 (spec 000.2)
         self.constrained = constrained
-        q_d, dq_d, ddq_d = self.references(x_d, dx_d, ddx_d)
-        qd1, qd2, qd3 = q_d.tolist()
-        vd1, vd2, vd3 = dq_d.tolist()
-        ad1, ad2, ad3 = ddq_d.tolist()
+        (qd1, qd2, qd3), (vd1, vd2, vd3), (ad1, ad2, ad3) = self.references(x_d, dx_d, ddx_d)
         q1, q2, q3 = q
         observer = self.velocity == "observer"
         if observer:
