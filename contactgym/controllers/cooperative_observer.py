@@ -14,7 +14,8 @@ of (18) along q^' [A3]):
     (12)-(14)  w' = -A w + dlam,  phi_f = B w,  zeta = -A phi_f + B dlam
 
 Q' and J^+' along the observer velocity q'_o are computed analytically from J_phi' (spec 000.2,
-:func:`contactgym.models.projections.projections_dot`); no signal is differentiated numerically.
+the rank-1 case of :func:`contactgym.models.projections.projections_dot`, applied to vectors);
+no signal is differentiated numerically.
 In free motion (before the grasp and after the release) Q = I and J_phi = 0 (spec 000.2).
 
 ``velocity="numdiff"`` is the comparison of the paper's introduction: the same law fed with a
@@ -27,8 +28,6 @@ the product C(q, v) v is the same for every factorisation of the Coriolis terms,
 """
 
 from __future__ import annotations
-
-import math
 
 import numpy as np
 
@@ -81,7 +80,7 @@ class CooperativeArmLaw:
         self._K_R = np.broadcast_to(np.asarray(g["K_R"], float), (3,)).tolist()
         self._K_F, self._xi, self._xi_bar = float(g["K_F"]), float(g["xi"]), float(g["xi_bar"])
         self._A, self._B, self._beta = float(g["A"]), float(g["B"]), float(g["beta"])
-        self._eA = math.exp(-self._A * T)  # exact discretisation of the filter (12)
+        self._eA = float(np.exp(-self._A * T))  # exact discretisation of the filter (12)
         self._eA_gain = (1.0 - self._eA) / self._A
         self._alpha = T / (T + self.filter_tc)  # "numdiff" low-pass
 
