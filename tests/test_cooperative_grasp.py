@@ -341,6 +341,33 @@ def test_observer_carries_the_object_round_the_circle(shared):
     env.close()
 
 
+def test_substep_force_window_is_the_same_through_the_per_pad_queries():
+    """The substep sums read all contacts with one scene query; a pad-box pair reported the
+    other way round (box as body A) makes them use the per-pad queries: the same forces."""
+    logs = []
+    for swapped in (False, True):
+        env = gym.make(ENV_ID, schedule="circle", time_scale=0.2)
+        u = env.unwrapped
+        obs, _ = env.reset(seed=0)
+        policy = contactgym.make_baseline(env, "observer")
+        policy.reset(seed=0)
+        if swapped:
+            scene = u._contact_points
+            r = u.robots[0]
+            fake = (0, u.box, r.body, -1, r.tip_link) + (0.0,) * 9
+
+            def query(_scene=scene, _fake=fake, **kwargs):
+                return _scene(**kwargs) + ((_fake,) if not kwargs else ())
+
+            u._contact_points = query
+        for _ in range(60):
+            obs, *_ = env.step(policy(obs))
+        logs.append(np.array(u._log["force_xyz"]))
+        env.close()
+    assert np.abs(logs[0]).max() > 5.0  # the pads squeeze the box
+    assert np.array_equal(logs[0], logs[1])
+
+
 def test_dropping_the_object_is_reported():
     """A slippery box under zero torques (the arms collapse): the box falls and the episode ends
     with info["dropped"]."""

@@ -361,6 +361,7 @@ class CooperativeGraspEnv(ContactEnv):
         self._pad_queries = [
             {"bodyA": r.body, "linkIndexA": r.tip_link, "bodyB": self.box} for r in self.robots
         ]
+        self._pad_index = {(r.body, r.tip_link): i for i, r in enumerate(self.robots)}
         self._acc = [0.0] * 6  # substep sum of the contact forces of the control period
         self._acc_n = 0
         self._acc_depth = 0.0
@@ -392,16 +393,26 @@ class CooperativeGraspEnv(ContactEnv):
             self._acc_depth = max(self._acc_depth, *(r.penetration for r in readings))
             self._readings = readings
         elif self._substep > 0:  # the same sum as ContactSensor.read, without its bookkeeping
-            acc, get = self._acc, self._contact_points
-            for i, query in enumerate(self._pad_queries):
-                for c in get(**query):
-                    n, t1, t2 = c[7], c[11], c[13]
-                    fn, f1, f2 = c[9], c[10], c[12]
-                    acc[3 * i] += fn * n[0] + f1 * t1[0] + f2 * t2[0]
-                    acc[3 * i + 1] += fn * n[1] + f1 * t1[1] + f2 * t2[1]
-                    acc[3 * i + 2] += fn * n[2] + f1 * t1[2] + f2 * t2[2]
-                    if -c[8] > self._acc_depth:
-                        self._acc_depth = -c[8]
+            acc, pads, box = self._acc, self._pad_index, self.box
+            # one query for the whole scene (cheaper than one per pad); Bullet reports each
+            # pad-box pair with the pad as body A, as the per-pad query does (same points, same
+            # order); should a pair come the other way round, the per-pad queries are used
+            points = []
+            for c in self._contact_points():
+                if c[2] == box and (c[1], c[3]) in pads:
+                    points.append(c)
+                elif c[1] == box and (c[2], c[4]) in pads:
+                    points = [c for q in self._pad_queries for c in self._contact_points(**q)]
+                    break
+            for c in points:
+                i = pads[c[1], c[3]]
+                n, t1, t2 = c[7], c[11], c[13]
+                fn, f1, f2 = c[9], c[10], c[12]
+                acc[3 * i] += fn * n[0] + f1 * t1[0] + f2 * t2[0]
+                acc[3 * i + 1] += fn * n[1] + f1 * t1[1] + f2 * t2[1]
+                acc[3 * i + 2] += fn * n[2] + f1 * t1[2] + f2 * t2[2]
+                if -c[8] > self._acc_depth:
+                    self._acc_depth = -c[8]
             self._acc_n += 1
         self._substep += 1
 
