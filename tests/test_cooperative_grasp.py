@@ -356,8 +356,8 @@ def test_substep_force_window_is_the_same_through_the_per_pad_queries():
             r = u.robots[0]
             fake = (0, u.box, r.body, -1, r.tip_link) + (0.0,) * 9
 
-            def query(_scene=scene, _fake=fake, **kwargs):
-                return _scene(**kwargs) + ((_fake,) if not kwargs else ())
+            def query(*args, _scene=scene, _fake=fake):
+                return _scene(*args) + ((_fake,) if not args else ())
 
             u._contact_points = query
         for _ in range(60):

@@ -353,14 +353,13 @@ class CooperativeGraspEnv(ContactEnv):
                 self.box, -1, -1, -1, c.JOINT_PRISMATIC, [1, 0, 0], [0, 0, 0], centre
             )
             self.table_top = None
+        self._scene_query = self.table is None  # the box-table contacts would only be sifted
         self.sensors = [ContactSensor(w, r.body, r.tip_link, self.box) for r in self.robots]
         # hot-path queries bound once (BulletClient builds a new partial at every attribute access)
         self._contact_points = c.getContactPoints
         self._box_pose = c.getBasePositionAndOrientation
         self._joint_states = c.getJointStates
-        self._pad_queries = [
-            {"bodyA": r.body, "linkIndexA": r.tip_link, "bodyB": self.box} for r in self.robots
-        ]
+        self._pad_args = [(r.body, self.box, r.tip_link) for r in self.robots]  # A, B, link A
         self._pad_index = {(r.body, r.tip_link): i for i, r in enumerate(self.robots)}
         self._acc = [0.0] * 6  # substep sum of the contact forces of the control period
         self._acc_n = 0
@@ -393,17 +392,21 @@ class CooperativeGraspEnv(ContactEnv):
             self._acc_depth = max(self._acc_depth, *(r.penetration for r in readings))
             self._readings = readings
         elif self._substep > 0:  # the same sum as ContactSensor.read, without its bookkeeping
-            acc, pads, box = self._acc, self._pad_index, self.box
-            # one query for the whole scene (cheaper than one per pad); Bullet reports each
-            # pad-box pair with the pad as body A, as the per-pad query does (same points, same
-            # order); should a pair come the other way round, the per-pad queries are used
-            points = []
-            for c in self._contact_points():
-                if c[2] == box and (c[1], c[3]) in pads:
-                    points.append(c)
-                elif c[1] == box and (c[2], c[4]) in pads:
-                    points = [c for q in self._pad_queries for c in self._contact_points(**q)]
-                    break
+            acc, pads, box, get = self._acc, self._pad_index, self.box, self._contact_points
+            if self._scene_query:
+                # without the table, one query for the whole scene is cheaper than one per pad;
+                # Bullet reports each pad-box pair with the pad as body A, as the per-pad query
+                # does (same points, same order); should a pair come the other way round, the
+                # per-pad queries are used
+                points = []
+                for c in get():
+                    if c[2] == box and (c[1], c[3]) in pads:
+                        points.append(c)
+                    elif c[1] == box and (c[2], c[4]) in pads:
+                        points = [c for args in self._pad_args for c in get(*args)]
+                        break
+            else:
+                points = [c for args in self._pad_args for c in get(*args)]
             for c in points:
                 i = pads[c[1], c[3]]
                 n, t1, t2 = c[7], c[11], c[13]
