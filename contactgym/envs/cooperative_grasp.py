@@ -86,8 +86,9 @@ K = 5e4 N/m, B = 1000 N s/m), box 0.31 x 0.08 x 0.08 m,
 0.3 kg, lateral friction ``friction`` (the pair's coefficient is the product, so ``friction``),
 spinning friction 0.05; table friction 0.5. Arms: the spec 000.5 placeholder parameters with the
 reflected motor inertia lumped into the link inertias (``contactgym.models.arms``). The force
-sensor is the normal component of the contact force between pad and box, sampled at the control
-instant, plus Gaussian noise (std ``force_noise``).
+sensor is the contact force between pad and box averaged over the 9 physics steps of the control
+period (an ideal anti-aliasing filter; ``force`` is its normal component), plus Gaussian noise
+(std ``force_noise``).
 
 ## Version History
 * v0: first version.
