@@ -172,8 +172,9 @@ class GraspSchedule:
         """Quintic from ``start`` to ``end`` (3-tuples of floats) over [t0, tf]: the operations of
         :func:`~contactgym.models.trajectories.quintic_segment` on plain floats."""
         s, ds, dds = quintic_scalar(u - t0, tf - t0)
-        d = [end[a] - start[a] for a in range(3)]
-        return [start[a] + s * d[a] for a in range(3)], [ds * v for v in d], [dds * v for v in d]
+        d0, d1, d2 = end[0] - start[0], end[1] - start[1], end[2] - start[2]
+        x = [start[0] + s * d0, start[1] + s * d1, start[2] + s * d2]
+        return x, [ds * d0, ds * d1, ds * d2], [dds * d0, dds * d1, dds * d2]
 
     def _arm(self, i, u, circle):
         """Pad i's (x, dx/du, d2x/du2) at paper time u, lists of floats; ``circle`` gives the
