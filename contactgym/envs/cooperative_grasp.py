@@ -86,8 +86,9 @@ K = 5e4 N/m, B = 1000 N s/m), box 0.31 x 0.08 x 0.08 m,
 0.3 kg, lateral friction ``friction`` (the pair's coefficient is the product, so ``friction``),
 spinning friction 0.05; table friction 0.5. Arms: the spec 000.5 placeholder parameters with the
 reflected motor inertia lumped into the link inertias (``contactgym.models.arms``). The force
-sensor is the normal component of the contact force between pad and box, sampled at the control
-instant, plus Gaussian noise (std ``force_noise``).
+sensor is the contact force between pad and box averaged over the 9 physics steps of the control
+period (an ideal anti-aliasing filter; ``force`` is its normal component), plus Gaussian noise
+(std ``force_noise``).
 
 ## Version History
 * v0: first version.
@@ -95,11 +96,13 @@ instant, plus Gaussian noise (std ``force_noise``).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from gymnasium import spaces
 
 from ..models.arms import PAD_RADIUS, AnthropomorphicModel, spatial_a255_spec, spatial_a465_spec
-from ..models.trajectories import cooperative_force, quintic, quintic_segment
+from ..models.trajectories import cooperative_force, quintic_scalar
 from ..sim import ContactSensor, PhysicsSettings, Robot
 from .base import ContactEnv, torque_action_space, vector_box
 
@@ -128,6 +131,9 @@ class GraspSchedule:
         self.grasp = [np.array([B1, 0.0, self.z_g]), np.array([B2, 0.0, self.z_g])]
         self.top = [np.array([B1, 0.0, Z_TOP]), np.array([B2, 0.0, Z_TOP])]
         self.start = [self.grasp[0] - [START_OFFSET, 0, 0], self.grasp[1] + [START_OFFSET, 0, 0]]
+        self._grasp_f, self._top_f, self._start_f = (
+            [tuple(float(v) for v in p) for p in pts] for pts in (self.grasp, self.top, self.start)
+        )
         if kind == "full":
             self.duration, self.circle = 80.0 * self.scale, (20.0 * self.scale, 60.0 * self.scale)
             self.lift_time = 15.0 * self.scale
@@ -151,38 +157,55 @@ class GraspSchedule:
         return cooperative_force(self._u(t))[0]
 
     def _circle(self, u, t0):
-        s, ds, dds = quintic(u, t0, t0 + 40.0)
-        th, dth, ddth = 2 * np.pi * s, 2 * np.pi * ds, 2 * np.pi * dds
-        y, z = RADIUS * np.sin(th), Z_TOP - RADIUS + RADIUS * np.cos(th)
-        dy, dz = RADIUS * np.cos(th) * dth, -RADIUS * np.sin(th) * dth
-        ddy = -RADIUS * np.sin(th) * dth**2 + RADIUS * np.cos(th) * ddth
-        ddz = -RADIUS * np.cos(th) * dth**2 - RADIUS * np.sin(th) * ddth
-        return np.array([y, z]), np.array([dy, dz]), np.array([ddy, ddz])
+        """(y, z) of the circle and their derivatives, plain floats (6,)."""
+        s, ds, dds = quintic_scalar(u - t0, 40.0)
+        th, dth, ddth = 2 * math.pi * s, 2 * math.pi * ds, 2 * math.pi * dds
+        sin, cos = math.sin(th), math.cos(th)
+        y, z = RADIUS * sin, Z_TOP - RADIUS + RADIUS * cos
+        dy, dz = RADIUS * cos * dth, -RADIUS * sin * dth
+        ddy = -RADIUS * sin * dth**2 + RADIUS * cos * ddth
+        ddz = -RADIUS * cos * dth**2 - RADIUS * sin * ddth
+        return y, z, dy, dz, ddy, ddz
 
-    def _arm(self, i, u):
-        g, top, st = self.grasp[i], self.top[i], self.start[i]
-        zero = np.zeros(3)
+    @staticmethod
+    def _segment(u, t0, tf, start, end):
+        """Quintic from ``start`` to ``end`` (3-tuples of floats) over [t0, tf]: the operations of
+        :func:`~contactgym.models.trajectories.quintic_segment` on plain floats."""
+        s, ds, dds = quintic_scalar(u - t0, tf - t0)
+        d0, d1, d2 = end[0] - start[0], end[1] - start[1], end[2] - start[2]
+        x = [start[0] + s * d0, start[1] + s * d1, start[2] + s * d2]
+        return x, [ds * d0, ds * d1, ds * d2], [dds * d0, dds * d1, dds * d2]
+
+    def _arm(self, i, u, circle):
+        """Pad i's (x, dx/du, d2x/du2) at paper time u, lists of floats; ``circle`` gives the
+        (y, z) part shared by both pads during the circle."""
+        g, top, st = self._grasp_f[i], self._top_f[i], self._start_f[i]
         if u < 10.0:
-            return quintic_segment(u, 0.0, 8.0, st, g)
+            return self._segment(u, 0.0, 8.0, st, g)
         if u < 15.0:
-            return g.copy(), zero, zero.copy()
+            return list(g), [0.0] * 3, [0.0] * 3
         if u < 20.0:
-            return quintic_segment(u, 15.0, 20.0, g, top)
+            return self._segment(u, 15.0, 20.0, g, top)
         if u < 60.0:
-            p, dp, ddp = self._circle(u, 20.0)
-            return np.r_[g[0], p], np.r_[0.0, dp], np.r_[0.0, ddp]
+            y, z, dy, dz, ddy, ddz = circle
+            return [g[0], y, z], [0.0, dy, dz], [0.0, ddy, ddz]
         if u < 70.0:
-            return quintic_segment(u, 60.0, 65.0, top, g)
-        return quintic_segment(u, 70.0, 78.0, g, st)
+            return self._segment(u, 60.0, 65.0, top, g)
+        return self._segment(u, 70.0, 78.0, g, st)
+
+    def floats(self, t):
+        """:meth:`__call__` as lists of floats: x, dx, ddx (6 each), f_d (float), constrained."""
+        u = self._u(t)
+        circle = self._circle(u, 20.0) if 20.0 <= u < 60.0 else None
+        (x1, dx1, ddx1), (x2, dx2, ddx2) = self._arm(0, u, circle), self._arm(1, u, circle)
+        sc, sc2 = self.scale, self.scale**2
+        dx = [v / sc for v in dx1 + dx2]
+        ddx = [v / sc2 for v in ddx1 + ddx2]
+        return x1 + x2, dx, ddx, self.force(t), self.is_constrained(t)
 
     def __call__(self, t):
-        u = self._u(t)
-        parts = [self._arm(i, u) for i in range(2)]
-        x = np.concatenate([p[0] for p in parts])
-        dx = np.concatenate([p[1] for p in parts]) / self.scale
-        ddx = np.concatenate([p[2] for p in parts]) / self.scale**2
-        f = self.force(t)
-        return x, dx, ddx, np.array([f, f]), self.is_constrained(t)
+        x, dx, ddx, f, constrained = self.floats(t)
+        return np.array(x), np.array(dx), np.array(ddx), np.array([f, f]), constrained
 
 
 def _check_positive(name, v, low=0.0, high=np.inf, inclusive_low=False):
@@ -246,6 +269,8 @@ class CooperativeGraspEnv(ContactEnv):
         self.planes = (B1, B2)
         # pad contact point = tip centre + offset (the pads face each other along x)
         self.offsets = [np.array([PAD_RADIUS, 0, 0]), np.array([-PAD_RADIUS, 0, 0])]
+        self._offsets6 = np.concatenate(self.offsets)
+        self._offset_f = [o.tolist() for o in self.offsets]
         self.limits = np.concatenate([m.torque_limit for m in self.models])
         self.action_space = torque_action_space(6)
         obs = {
@@ -330,14 +355,22 @@ class CooperativeGraspEnv(ContactEnv):
                 self.box, -1, -1, -1, c.JOINT_PRISMATIC, [1, 0, 0], [0, 0, 0], centre
             )
             self.table_top = None
+        self._scene_query = self.table is None  # the box-table contacts would only be sifted
         self.sensors = [ContactSensor(w, r.body, r.tip_link, self.box) for r in self.robots]
-        self._acc = np.zeros(6)  # substep-averaged contact force of the control period
+        # hot-path queries bound once (BulletClient builds a new partial at every attribute access)
+        self._contact_points = c.getContactPoints
+        self._box_pose = c.getBasePositionAndOrientation
+        self._joint_states = c.getJointStates
+        self._pad_args = [(r.body, self.box, r.tip_link) for r in self.robots]  # A, B, link A
+        self._pad_index = {(r.body, r.tip_link): i for i, r in enumerate(self.robots)}
+        self._acc = [0.0] * 6  # substep sum of the contact forces of the control period
         self._acc_n = 0
         self._acc_depth = 0.0
         self._substep = 0
         w.add_pre_step(self._accumulate)
         self.q0 = np.concatenate([r.state()[0] for r in self.robots])
         self._dropped = False
+        self._x_ref_last = None
         self._readings = [s.read() for s in self.sensors]
         self._depth = 0.0
         self._noise_draws()
@@ -355,19 +388,36 @@ class CooperativeGraspEnv(ContactEnv):
         an ideal anti-aliasing filter; the first pre-step of a period has nothing new)."""
         if final:
             readings = [s.read() for s in self.sensors]
-            self._acc += np.concatenate([r.force for r in readings])
+            forces = readings[0].force.tolist() + readings[1].force.tolist()
+            self._acc = [a + f for a, f in zip(self._acc, forces, strict=True)]
             self._acc_n += 1
             self._acc_depth = max(self._acc_depth, *(r.penetration for r in readings))
             self._readings = readings
         elif self._substep > 0:  # the same sum as ContactSensor.read, without its bookkeeping
-            get = self.world.client.getContactPoints
-            for i, r in enumerate(self.robots):
-                for c in get(bodyA=r.body, linkIndexA=r.tip_link, bodyB=self.box):
-                    n, t1, t2 = c[7], c[11], c[13]
-                    fn, f1, f2 = c[9], c[10], c[12]
-                    for a in range(3):
-                        self._acc[3 * i + a] += fn * n[a] + f1 * t1[a] + f2 * t2[a]
-                    self._acc_depth = max(self._acc_depth, -c[8])
+            acc, pads, box, get = self._acc, self._pad_index, self.box, self._contact_points
+            if self._scene_query:
+                # without the table, one query for the whole scene is cheaper than one per pad;
+                # Bullet reports each pad-box pair with the pad as body A, as the per-pad query
+                # does (same points, same order); should a pair come the other way round, the
+                # per-pad queries are used
+                points = []
+                for c in get():
+                    if c[2] == box and (c[1], c[3]) in pads:
+                        points.append(c)
+                    elif c[1] == box and (c[2], c[4]) in pads:
+                        points = [c for args in self._pad_args for c in get(*args)]
+                        break
+            else:
+                points = [c for args in self._pad_args for c in get(*args)]
+            for c in points:
+                i = pads[c[1], c[3]]
+                n, t1, t2 = c[7], c[11], c[13]
+                fn, f1, f2 = c[9], c[10], c[12]
+                acc[3 * i] += fn * n[0] + f1 * t1[0] + f2 * t2[0]
+                acc[3 * i + 1] += fn * n[1] + f1 * t1[1] + f2 * t2[1]
+                acc[3 * i + 2] += fn * n[2] + f1 * t1[2] + f2 * t2[2]
+                if -c[8] > self._acc_depth:
+                    self._acc_depth = -c[8]
             self._acc_n += 1
         self._substep += 1
 
@@ -378,67 +428,74 @@ class CooperativeGraspEnv(ContactEnv):
     # ------------------------------------------------------------------ step
     def _apply_action(self, a):
         tau = a * self.limits
-        self.robots[0].set_torques(tau[:3])
-        self.robots[1].set_torques(tau[3:])
+        torques = tau.tolist()
+        self.robots[0].set_torques(torques[:3])
+        self.robots[1].set_torques(torques[3:])
         self._tau = tau
-        t = self.world.time + self.world.dt * self.world.settings.steps_per_control
-        if self.fixture is not None and t >= self.schedule.lift_time - 1e-9:
-            self.world.client.removeConstraint(self.fixture)
-            self.fixture = None
+        if self.fixture is not None:
+            t = self.world.time + self.settings.control_dt
+            if t >= self.schedule.lift_time - 1e-9:
+                self.world.client.removeConstraint(self.fixture)
+                self.fixture = None
 
     def _state(self):
-        qs, dqs = zip(*(r.state() for r in self.robots), strict=True)
-        return np.concatenate(qs), np.concatenate(dqs)
+        """Joint positions and velocities of both arms, (6,) each: one query per arm."""
+        states = [s for r in self.robots for s in self._joint_states(r.body, r.joint_ids)]
+        return np.array([s[0] for s in states]), np.array([s[1] for s in states])
 
     def _pads(self, q):
-        return np.concatenate(
-            [self.models[i].fk(q[3 * i : 3 * i + 3]) + self.offsets[i] for i in range(2)]
-        )
+        """Pad contact points (6,) of joint positions q (6,)."""
+        m0, m1 = self.models
+        return np.array(m0.fk(q[:3]).tolist() + m1.fk(q[3:]).tolist()) + self._offsets6
 
     def _observe(self):
         q, dq = self._state()
         self._q_true, self._dq_true = q, dq
         if self._substep > 0:  # after a step: close the averaging window of this period
             self._accumulate(final=True)
-            f_xyz = self._acc / max(1, self._acc_n)
+            n = max(1, self._acc_n)
+            f_xyz = [v / n for v in self._acc]
             self._depth = self._acc_depth
         else:
             self._readings = [s.read() for s in self.sensors]
-            f_xyz = np.concatenate([r.force for r in self._readings])
+            f_xyz = self._readings[0].force.tolist() + self._readings[1].force.tolist()
             self._depth = 0.0
-        self._acc[:] = 0.0
+        self._acc = [0.0] * 6
         self._acc_n = 0
         self._acc_depth = 0.0
         self._substep = 0
         self._lam_true = np.array([-f_xyz[0], f_xyz[3]])  # normal (x) components, compression +
         self._noise_draws()
-        f_noisy = f_xyz + self._noise
+        f_noisy = [f + e for f, e in zip(f_xyz, self._noise.tolist(), strict=True)]
         t = self.world.time
-        x_d, dx_d, ddx_d, f_d, constrained = self.schedule(t)
-        q_obs = q
+        x_d, dx_d, ddx_d, f_d, constrained = self.schedule.floats(t)
         if self.encoder_resolution > 0:
-            q_obs = np.round(q / self.encoder_resolution) * self.encoder_resolution
-        obs = {
-            "q": q_obs.astype(np.float64),
-            "force": np.array([-f_noisy[0], f_noisy[3]]),
+            q_obs = (np.round(q / self.encoder_resolution) * self.encoder_resolution).tolist()
+        else:
+            q_obs = q.tolist()
+        parts = {
+            "q": q_obs,
+            "force": [-f_noisy[0], f_noisy[3]],
             "force_xyz": f_noisy,
             "x_ref": x_d,
             "dx_ref": dx_d,
             "ddx_ref": ddx_d,
-            "force_ref": f_d,
-            "constrained": np.array([1.0 if constrained else 0.0]),
-            "time": np.array([t]),
+            "force_ref": [f_d, f_d],
+            "constrained": [1.0 if constrained else 0.0],
+            "time": [t],
         }
         if self.velocity_observed:
-            obs["dq"] = dq.copy()
-        return obs
+            parts["dq"] = dq.tolist()
+        flat = []  # one buffer, the entries are views into it (ContactEnv._pack)
+        for key, _ in self._obs_layout()[0]:
+            flat += parts[key]
+        return self._pack(np.array(flat))
 
     def _check_drop(self, x, constrained):
-        box = np.asarray(self.world.client.getBasePositionAndOrientation(self.box)[0])
-        self._box = box
+        box = self._box = self._box_pose(self.box)[0]  # (x, y, z) of the box centre
         if constrained and self.fixture is None:
-            mid = 0.5 * (x[:3] + x[3:])
-            if np.linalg.norm(box[1:] - mid[1:]) > DROP_DISTANCE:
+            x1, y1, z1, x2, y2, z2 = x.tolist()  # distance (y, z) to the pads' midpoint
+            if math.hypot(box[1] - 0.5 * (y1 + y2), box[2] - 0.5 * (z1 + z2)) > DROP_DISTANCE:
                 return True
         floor = self.table_top if self.table_top is not None else Z_TOP - 0.2
         return box[2] - BOX_SIZE[2] / 2 < floor - 0.02
@@ -448,9 +505,14 @@ class CooperativeGraspEnv(ContactEnv):
         x = self._pads(q)
         constrained = bool(obs["constrained"][0] > 0.5)
         self._dropped = self._dropped or self._check_drop(x, constrained)
-        q_ref = np.concatenate(
-            [self.models[i].ik(obs["x_ref"][3 * i : 3 * i + 3] - self.offsets[i]) for i in range(2)]
-        )
+        x_ref = obs["x_ref"].tolist()
+        if x_ref != self._x_ref_last:  # the IK of the reference changes only when it moves
+            (o1, o2) = self._offset_f
+            xs = [x_ref[a] - o1[a] for a in range(3)], [x_ref[3 + a] - o2[a] for a in range(3)]
+            m0, m1 = self.models
+            self._q_ref = np.array(m0.ik(xs[0]).tolist() + m1.ik(xs[1]).tolist())
+            self._x_ref_last = x_ref
+        q_ref = self._q_ref
         L = self._log
         L["t"].append(self.world.time)
         L["q"].append(q)
@@ -477,15 +539,16 @@ class CooperativeGraspEnv(ContactEnv):
         D["t"].append(self.world.time)
         D["z"].append(np.full(6, np.nan) if z is None else np.asarray(z, float).copy())
         D["dq_o"].append(np.asarray(dq_o, float).copy())
-        D["dq"].append(self._state()[1])
+        D["dq"].append(self._dq_true)  # the state the observation was taken in
 
     def _reward(self, obs):
         if self._dropped:
             return -100.0
-        e = self._x - obs["x_ref"]
-        r = -(np.linalg.norm(e[:3]) + np.linalg.norm(e[3:])) / 0.01
+        e1, e2 = self._x[:3] - obs["x_ref"][:3], self._x[3:] - obs["x_ref"][3:]
+        r = -(math.sqrt(e1.dot(e1)) + math.sqrt(e2.dot(e2))) / 0.01  # = np.linalg.norm
         if obs["constrained"][0] > 0.5:
-            r -= np.sum(np.abs(self._lam_true - obs["force_ref"])) / 5.0
+            df = self._lam_true - obs["force_ref"]
+            r -= (abs(float(df[0])) + abs(float(df[1]))) / 5.0
         return float(r)
 
     def _task_done(self):
