@@ -149,12 +149,6 @@ def _mm(A, B):
     )
 
 
-def _world_inertia_times(R, principal, v):
-    """(R diag(I) R^T) v without forming the matrix."""
-    b = _mtv(R, v)
-    return _mv(R, (principal[0] * b[0], principal[1] * b[1], principal[2] * b[2]))
-
-
 def _rot_axis_float(k, angle):
     """Rodrigues' formula on floats, R = I + s K + (1 - c) K^2 (as :func:`_rot_axis`)."""
     s, v = math.sin(angle), 1.0 - math.cos(angle)
@@ -307,7 +301,8 @@ class ChainModel:
         One forward pass (link velocities and accelerations, the base accelerating at -g0 so
         gravity needs no separate term) and one backward pass (forces and moments). It is the
         fast route to inverse dynamics and to g(q) = rnea(q, 0, 0); complex-step safe (real
-        inputs take :meth:`_rnea_float`, the same recursion on plain floats, ~8x faster).
+        inputs take :meth:`_rnea_float`, the same recursion on plain floats in link frames,
+        ~10x faster).
         """
         dtype = np.result_type(np.asarray(q), np.asarray(dq), np.asarray(ddq), float)
         if dtype == np.float64:
@@ -363,52 +358,59 @@ class ChainModel:
         return tau
 
     def _rnea_float(self, q, dq, ddq) -> list:
-        """:meth:`rnea` on plain floats: 3-vectors are tuples, rotations row-major 9-tuples
-        (numpy's per-call cost dominates on 3-vectors)."""
+        """:meth:`rnea` on plain floats, each link's quantities in its own frame (no rotation
+        composition; the link inertia stays diagonal): 3-vectors are tuples, rotations
+        row-major 9-tuples, R_i the rotation from link i's frame to its parent's."""
         q, dq, ddq = ([float(v) for v in x] for x in (q, dq, ddq))
-        R = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
-        p = w = dw = (0.0, 0.0, 0.0)
-        a = tuple(-float(v) for v in self.g0)
+        w = dw = (0.0, 0.0, 0.0)
+        a = tuple(-float(v) for v in self.g0)  # the base accelerates at -g0: gravity for free
         links = []
         k = 0
         for kind, origin_p, origin_R, axis, com, inertia, mass in self._float_links:
-            p_joint = _add(p, _mv(R, origin_p))
-            if origin_R is not None:
-                R = _mm(R, origin_R)
-            z = None
+            d = origin_p  # the joint origin in the parent frame
             if kind == 1:
-                R = _mm(R, _rot_axis_float(axis, q[k]))
-            if kind:
-                z = _mv(R, axis)
-            if kind == 2:
-                p_joint = _add(p_joint, _scale(z, q[k]))
-            d = _sub(p_joint, p)
+                R = _rot_axis_float(axis, q[k])
+                if origin_R is not None:
+                    R = _mm(origin_R, R)
+            else:
+                R = origin_R
+                if kind == 2:  # the prismatic joint slides along its axis in the joint frame
+                    slide = _scale(axis, q[k])
+                    d = _add(d, slide if R is None else _mv(R, slide))
+            # the joint origin's acceleration in the parent frame, then all in the child frame
             a = _add(a, _add(_cr(dw, d), _cr(w, _cr(w, d))))
+            if R is not None:
+                a, w, dw = _mtv(R, a), _mtv(R, w), _mtv(R, dw)
             if kind == 1:
-                dw = _add(dw, _add(_scale(z, ddq[k]), _cr(w, _scale(z, dq[k]))))
-                w = _add(w, _scale(z, dq[k]))
+                z = _scale(axis, dq[k])
+                dw = _add(dw, _add(_scale(axis, ddq[k]), _cr(w, z)))
+                w = _add(w, z)
                 k += 1
             elif kind == 2:
-                a = _add(a, _add(_scale(z, ddq[k]), _scale(_cr(w, _scale(z, dq[k])), 2.0)))
+                a = _add(a, _add(_scale(axis, ddq[k]), _scale(_cr(w, _scale(axis, dq[k])), 2.0)))
                 k += 1
-            p = p_joint
-            c = _mv(R, com)
-            force = _scale(_add(a, _add(_cr(dw, c), _cr(w, _cr(w, c)))), mass)
-            Iw = _world_inertia_times(R, inertia, w)
-            moment = _add(_world_inertia_times(R, inertia, dw), _cr(w, Iw))
-            links.append((kind, p, z, c, force, moment))
+            if mass > 0.0 or inertia != (0.0, 0.0, 0.0):
+                force = _scale(_add(a, _add(_cr(dw, com), _cr(w, _cr(w, com)))), mass)
+                Iw = (inertia[0] * w[0], inertia[1] * w[1], inertia[2] * w[2])
+                Idw = (inertia[0] * dw[0], inertia[1] * dw[1], inertia[2] * dw[2])
+                moment = _add(Idw, _cr(w, Iw))
+            else:
+                force = moment = (0.0, 0.0, 0.0)
+            links.append((kind, R, d, axis, com, force, moment))
         tau = [0.0] * self.n
-        f_next = n_next = (0.0, 0.0, 0.0)
-        p_next = None
-        for kind, p, z, c, force, moment in reversed(links):
-            n = _add(_add(moment, _cr(c, force)), n_next)
-            if p_next is not None:
-                n = _add(n, _cr(_sub(p_next, p), f_next))
-            f_next = _add(force, f_next)
-            n_next, p_next = n, p
+        f = n = (0.0, 0.0, 0.0)  # what the child exerts, in the child's frame
+        R_child = d_child = None
+        for kind, R, d, axis, com, force, moment in reversed(links):
+            if d_child is not None:
+                if R_child is not None:
+                    f, n = _mv(R_child, f), _mv(R_child, n)
+                n = _add(n, _cr(d_child, f))
+            n = _add(_add(moment, _cr(com, force)), n)
+            f = _add(force, f)
+            R_child, d_child = R, d
             if kind:
                 k -= 1
-                tau[k] = _dot(z, n if kind == 1 else f_next)
+                tau[k] = _dot(axis, n if kind == 1 else f)
         return tau
 
     def inverse_dynamics(self, q, dq, ddq):
