@@ -60,7 +60,7 @@ nominal model: the spec's optional +-20 % mismatch, A18). ``encoder_resolution=N
 quantisation off.
 
 ## Physics
-PyBullet, dt = 0.25 ms, four physics steps per control step (control period T_s = 1 ms, spec
+PyBullet, dt = 0.2 ms, five physics steps per control step (control period T_s = 1 ms, spec
 A14; the plant on a finer grid than the controller, thesis-spec section 0), 10 solver
 iterations, gravity (0, 0, -9.81). The URDF is generated from the DRILL-BOT table: effective axis
 masses diag(20, 8, 3) kg (carriages 12, 5, 3 kg), viscous friction diag(20, 15, 10) N s/m as the
@@ -72,7 +72,7 @@ re-evaluating it every physics step would cost a joint-state query per step). No
 the robot moves in free space (the joint limits at +-0.5 m are never reached from the workspace).
 
 ## Version History
-* v0: initial version. Plant moved (same id) from 1 ms x 1 to 0.25 ms x 4 physics steps under the
+* v0: initial version. Plant moved (same id) from 1 ms x 1 to 0.2 ms x 5 physics steps under the
   unchanged 1 ms control period, Coulomb friction held over the period (issue 8 throughput);
   figures re-measured.
 """
@@ -102,7 +102,7 @@ _PD = "contactgym.controllers.cartesian"
 class CartesianRegulationEnv(ContactEnv):
     __doc__ = __doc__
 
-    physics = PhysicsSettings(dt=2.5e-4, steps_per_control=4, gravity=(0.0, 0.0, -9.81))
+    physics = PhysicsSettings(dt=2e-4, steps_per_control=5, gravity=(0.0, 0.0, -9.81))
     baselines = {
         "pd": f"{_PD}:make_pd",
         "pascal": f"{_PD}:make_pascal",
@@ -302,11 +302,7 @@ class CartesianRegulationEnv(ContactEnv):
         s = self._setpoint
         # one fresh buffer per step, the Dict entries are views into it (ContactEnv._pack), in the
         # space's key order: position, setpoint, time, velocity (dq is kept for the friction)
-        return self._pack(
-            np.array(
-                (*position, s[0], s[1], s[2], self.world.time, v[0], v[1], v[2]),
-            )
-        )
+        return self._pack((*position, s[0], s[1], s[2], self.world.time, v[0], v[1], v[2]))
 
     def _after_step(self, obs: dict) -> None:
         self._rows.append(

@@ -489,7 +489,7 @@ class CooperativeGraspEnv(ContactEnv):
         flat = []  # one buffer, the entries are views into it (ContactEnv._pack)
         for key, _ in self._obs_layout()[0]:
             flat += parts[key]
-        return self._pack(np.array(flat))
+        return self._pack(flat)
 
     def _check_drop(self, x, constrained):
         box = self._box = self._box_pose(self.box)[0]  # (x, y, z) of the box centre

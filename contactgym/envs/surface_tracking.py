@@ -557,7 +557,7 @@ class SurfaceTrackingEnv(ContactEnv):
         # one fresh buffer per step, the Dict entries are views into it (ContactEnv._pack), in
         # the space's key order: dq, force, force_ref, pose, progress_ref, q, time
         return self._pack(
-            np.array((w0, w1, w2, f0, f1, lam, dlam, x[0], x[1], x[2], p, dp, ddp, q0, q1, q2, t))
+            (w0, w1, w2, f0, f1, lam, dlam, x[0], x[1], x[2], p, dp, ddp, q0, q1, q2, t)
         )
 
     def _after_step(self, obs):
