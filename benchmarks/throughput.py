@@ -165,7 +165,7 @@ def _vector_rate(env_id: str, n: int, steps: int) -> float:
         vec.close()
 
 
-def measure(env_id: str, steps: int, vector: bool = True) -> dict:
+def measure(env_id: str, steps: int, vector: bool = True, repeat: int = 3) -> dict:
     # the env's module (and what it imports) once per process, timed apart from creation
     t0 = time.perf_counter()
     import_module(gym.spec(env_id).entry_point.split(":")[0])
@@ -184,19 +184,28 @@ def measure(env_id: str, steps: int, vector: bool = True) -> dict:
         counter = iter(range(10**12))
         return lambda obs: actions[next(counter) % 256]
 
-    random_wall = _run(env, steps, random_act())
     recorded = _record(env, steps, random_act())
     if sum(map(len, recorded)) != steps * spc:  # every physics step sent its robots' torques
         raise RuntimeError(f"{env_id}: recorded {sum(map(len, recorded))} physics steps")
-    raw_random = _raw(env, recorded)
     baselines = contactgym.list_baselines(env_id)
     base_act = _BaselineAct(env, baselines[0])
+
+    def baseline_run():
+        env.reset(seed=0)
+        base_act.reset()
+        return _run(env, steps, base_act)
+
     env.reset(seed=0)
     base_act.reset()
-    baseline_wall = _run(env, steps, base_act)
-    env.reset(seed=0)
-    base_act.reset()
-    raw_baseline = _raw(env, _record(env, steps, base_act))
+    recorded_baseline = _record(env, steps, base_act)
+    # each timing is the fastest of `repeat` rounds that alternate env and raw stepping (the
+    # fastest run is the one least disturbed by the rest of the machine)
+    random_wall = raw_random = baseline_wall = raw_baseline = float("inf")
+    for _ in range(repeat):
+        random_wall = min(random_wall, _run(env, steps, random_act()))
+        raw_random = min(raw_random, _raw(env, recorded))
+        baseline_wall = min(baseline_wall, baseline_run())
+        raw_baseline = min(raw_baseline, _raw(env, recorded_baseline))
     env.close()
 
     rss0 = _rss_mb()
@@ -298,6 +307,7 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--env", nargs="+", default=None)
     p.add_argument("--steps", type=int, default=2000, help="env steps per measurement")
+    p.add_argument("--repeat", type=int, default=3, help="rounds per timing (the fastest counts)")
     p.add_argument("--json", default=None, help="write the records to this file")
     p.add_argument("--no-vector", action="store_true", help="skip the AsyncVectorEnv check")
     p.add_argument("--markdown", metavar="FILE", help="print the table of a JSON file and exit")
@@ -330,7 +340,7 @@ def main(argv=None) -> int:
         f"{'ovh base':>8s} {'vec x2':>7s} {'make s':>7s} {'MB':>6s} targets"
     )
     for env_id in ids:
-        r = measure(env_id, args.steps, vector=not args.no_vector)
+        r = measure(env_id, args.steps, vector=not args.no_vector, repeat=args.repeat)
         r["machine"] = machine
         r["targets_met"] = targets_met(r)
         records.append(r)

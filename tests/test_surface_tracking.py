@@ -306,8 +306,9 @@ def test_pid_local_float_law_matches_the_matrix_form():
 
 
 @pytest.mark.parametrize("scenario", ["plane80", "circle"])
-def test_true_surface_errors_are_bitwise_the_surface_methods(scenario):
-    """The env's scalar error code against Task.desired_point and the surface's own methods."""
+def test_true_surface_errors_match_the_surface_methods(scenario):
+    """The env's scalar error code against Task.desired_point and the surface's own methods
+    (to rounding: libm's atan2 and plain sums instead of numpy's)."""
     task = scenario_task(scenario)
     geo, surf = _TrueGeometry(task), task.surface
     rng = np.random.default_rng(3)
@@ -321,7 +322,7 @@ def test_true_surface_errors_are_bitwise_the_surface_methods(scenario):
             *xd, float(np.linalg.norm(x[:2] - xd)),
             float(np.angle(np.exp(1j * (x[2] - phi_true)))), phi_true, surf.phi(x[:2]),
         )  # fmt: skip
-        assert geo.errors(*x.tolist(), p) == ref
+        np.testing.assert_allclose(geo.errors(*x.tolist(), p), ref, rtol=1e-13, atol=1e-15)
 
 
 def test_log_buffer_grows_past_its_planned_length():

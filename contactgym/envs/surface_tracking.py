@@ -679,11 +679,10 @@ class _Log:
 
 
 class _TrueGeometry:
-    """The true surface's errors of a tip pose, in scalar arithmetic (env side: metrics and
-    reward only). Each value is computed with the same operations as ``Task.desired_point``,
-    ``surface.project/grad/phi``, ``np.arctan2`` and ``np.linalg.norm`` (norm and the dot
-    products stay numpy calls, whose BLAS summation may fuse multiply-adds), so the logged
-    series are bitwise those of the array code (checked in the tests)."""
+    """The true surface's errors of a tip pose, in plain-float arithmetic (env side: metrics,
+    reward and the separation check only). Each value follows ``Task.desired_point``,
+    ``surface.project/grad/phi``, ``np.arctan2`` and ``np.linalg.norm`` to rounding (libm's
+    atan2 and unfused sums instead of numpy's; checked in the tests)."""
 
     def __init__(self, task: Task):
         surf = task.surface
@@ -692,6 +691,7 @@ class _TrueGeometry:
         if self.plane:
             n, x0 = surf.normal, surf.point
             self.normal, self.point = n, x0
+            self.n0, self.n1 = float(n[0]), float(n[1])
             self.px, self.py = float(x0[0]), float(x0[1])
             self.slope = float(n[0] / n[1])
             self.phi_true = float(np.arctan2(-n[1], -n[0]))
@@ -710,23 +710,22 @@ class _TrueGeometry:
     def errors(self, x0: float, x1: float, x2: float, p: float):
         """(x_d, y_d, position error, orientation error, phi_true, phi(x)) on the true surface."""
         xd0, xd1 = self.desired(p)
-        e = np.array((x0 - xd0, x1 - xd1))
-        e_p = math.sqrt(e.dot(e))
+        e0, e1 = x0 - xd0, x1 - xd1
+        e_p = math.sqrt(e0 * e0 + e1 * e1)
         if self.plane:
             phi_true = self.phi_true
-            phi_s = float(self.normal.dot(np.array((x0 - self.px, x1 - self.py))))
+            phi_s = self.n0 * (x0 - self.px) + self.n1 * (x1 - self.py)
         else:
             cx, cy, R = self.cx, self.cy, self.R
             d0, d1 = x0 - cx, x1 - cy
-            d = np.array((d0, d1))
-            dd = float(d.dot(d))
+            dd = d0 * d0 + d1 * d1
             nrm = math.sqrt(dd)
             n0 = (cx + R * d0 / nrm - cx) / R  # grad(project(x))
             n1 = (cy + R * d1 / nrm - cy) / R
-            phi_true = float(np.arctan2(-n1, -n0))
+            phi_true = math.atan2(-n1, -n0)
             phi_s = dd / (2 * R) - R / 2
         de = x2 - phi_true
-        e_phi = float(np.arctan2(math.sin(de), math.cos(de)))  # = np.angle(np.exp(1j de))
+        e_phi = math.atan2(math.sin(de), math.cos(de))  # = np.angle(np.exp(1j de))
         return xd0, xd1, e_p, e_phi, phi_true, phi_s
 
 
