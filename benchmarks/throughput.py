@@ -35,7 +35,6 @@ import numpy as np
 import pybullet
 
 import contactgym
-from contactgym.sim import Robot
 
 #: issue 8's targets: overhead ratio with random actions, with the baseline, creation time (s)
 TARGETS = {"overhead_ratio_random": 2.0, "overhead_ratio_baseline": 3.0, "make_s": 0.5}
@@ -70,45 +69,43 @@ def _run(env, steps: int, act) -> float:
 
 def _record(env, steps: int, act) -> list:
     """The untimed recording pass of :func:`_run` (same resets, same actions): per episode, per
-    physics step, the (body, joint ids, torques) every robot sent to PyBullet."""
-    episodes = []
+    physics step, the (body, joint ids, torques) of every torque command the env sent to
+    PyBullet before that ``stepSimulation`` (both functions are wrapped while it steps)."""
+    episodes, pending = [], []
+    state = {"on": False}
+    real_send, real_step = pybullet.setJointMotorControlArray, pybullet.stepSimulation
 
-    def instrument():
-        world = env.unwrapped.world
-        sends = []  # (body, joints, torques) in the order the robots sent them
-        robots = 0
-        wrapped = []
-        for fn in world._pre_step:  # the World's pre-step callbacks (benchmark-only access)
-            robot = getattr(fn, "__self__", None)
-            if isinstance(robot, Robot) and fn.__func__ is Robot._send_torques:
-                robots += 1
+    def send(body, joints, mode, *args, **kwargs):
+        if state["on"] and mode == pybullet.TORQUE_CONTROL:
+            if args:  # our sim layer passes the torques by keyword
+                raise RuntimeError("torques passed positionally: cannot record them")
+            pending.append((body, list(joints), list(kwargs["forces"])))
+        return real_send(body, joints, mode, *args, **kwargs)
 
-                def send(robot=robot, fn=fn):
-                    sends.append((robot.body, robot.joint_ids, robot._torque))
-                    fn()
+    def step(*args, **kwargs):
+        if state["on"]:
+            episodes[-1].append(tuple(pending))
+            pending.clear()
+        return real_step(*args, **kwargs)
 
-                wrapped.append(send)
-            else:
-                wrapped.append(fn)
-        world._pre_step[:] = wrapped
-        episodes.append((sends, robots))
-
-    obs, _ = env.reset(seed=0)
-    instrument()
-    done = 0
-    while done < steps:
-        obs, _, term, trunc, _ = env.step(act(obs))
-        done += 1
-        if term or trunc:
-            obs, _ = env.reset()
-            instrument()
-            if hasattr(act, "reset"):
-                act.reset()
-    # group the sends of one physics step together
-    return [
-        [tuple(sends[i : i + robots]) for i in range(0, len(sends), robots)]
-        for sends, robots in episodes
-    ]
+    pybullet.setJointMotorControlArray, pybullet.stepSimulation = send, step
+    try:
+        obs, _ = env.reset(seed=0)
+        episodes.append([])
+        done = 0
+        while done < steps:
+            state["on"] = True
+            obs, _, term, trunc, _ = env.step(act(obs))
+            state["on"] = False
+            done += 1
+            if term or trunc:
+                obs, _ = env.reset()
+                episodes.append([])
+                if hasattr(act, "reset"):
+                    act.reset()
+    finally:
+        pybullet.setJointMotorControlArray, pybullet.stepSimulation = real_send, real_step
+    return episodes
 
 
 def _raw(env, episodes: list) -> float:

@@ -49,7 +49,7 @@ class Robot:
         c.changeDynamics(self.body, self.tip_link, lateralFriction=tip_friction, restitution=0.0)
         self._torque = [0.0] * self.n
         self._zero = [0.0] * self.n
-        world.add_pre_step(self._send_torques)
+        world.add_robot(self)
         if q0 is not None:
             self.reset_state(q0)
 
@@ -75,6 +75,10 @@ class Robot:
     @property
     def torques(self) -> np.ndarray:
         return np.array(self._torque)
+
+    def torque_command(self) -> tuple:
+        """(body, joint ids, torques) of the torque command re-sent before every physics step."""
+        return self.body, self.joint_ids, self._torque
 
     def _send_torques(self) -> None:
         pybullet.setJointMotorControlArray(

@@ -74,6 +74,7 @@ class World:
         #: the client id, for hot-path calls that bypass BulletClient's per-call wrapping
         self.cid = self.client._client
         self._pre_step = []
+        self._robots = []  # robots whose torque send is one of the pre-step callbacks
         self.time = 0.0
         self.physics_steps = 0
         self._closed = False
@@ -108,12 +109,19 @@ class World:
         """Remove every body and restart the clock (bodies are then re-loaded by the env)."""
         self.client.resetSimulation()
         self._pre_step.clear()
+        self._robots.clear()
         self.time = 0.0
         self.physics_steps = 0
         self.configure()
 
     def add_pre_step(self, fn) -> None:
         self._pre_step.append(fn)
+
+    def add_robot(self, robot) -> None:
+        """Register a robot's torque re-send (``robot.torque_command()`` -> (body, joints,
+        torques)) as a pre-step callback, in order with the others."""
+        self._robots.append(robot)
+        self._pre_step.append(robot._send_torques)
 
     def load_urdf(self, path: str, base_xyz=(0, 0, 0), base_yaw: float = 0.0) -> int:
         quat = self.client.getQuaternionFromEuler([0.0, 0.0, base_yaw])
@@ -130,10 +138,19 @@ class World:
         n = self.settings.steps_per_control if n is None else n
         cid = self.cid
         pre_step = self._pre_step
-        for _ in range(n):
-            for fn in pre_step:
-                fn()
-            pybullet.stepSimulation(physicsClientId=cid)
+        step = pybullet.stepSimulation
+        if len(pre_step) == len(self._robots):  # only torque re-sends: the same calls, inlined
+            send, mode = pybullet.setJointMotorControlArray, pybullet.TORQUE_CONTROL
+            commands = [r.torque_command() for r in self._robots]  # fixed within the period
+            for _ in range(n):
+                for body, joints, torques in commands:
+                    send(body, joints, mode, forces=torques, physicsClientId=cid)
+                step(physicsClientId=cid)
+        else:
+            for _ in range(n):
+                for fn in pre_step:
+                    fn()
+                step(physicsClientId=cid)
         self.physics_steps += n
         self.time = self.physics_steps * self.settings.dt
 
