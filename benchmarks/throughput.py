@@ -249,26 +249,32 @@ def _ms(dt: float) -> str:
 
 def markdown_table(records: list[dict], before: list[dict] | None = None) -> str:
     """The README's throughput table from the benchmark's JSON records (``before``: an earlier
-    run's records, shown next to the overhead ratios)."""
+    run's records, shown in brackets)."""
     old = {r["env"]: r for r in before or []}
     head = (
-        "| env | physics step x steps per control | env steps/s | real-time factor | "
-        "overhead, random | overhead, baseline in loop | AsyncVectorEnv x2 | make + reset (s) | "
-        "targets met |"
+        "| env | physics step x steps per control | env steps/s, random | env steps/s, "
+        "baseline | real-time factor | overhead, random | overhead, baseline in loop | "
+        "AsyncVectorEnv x2 | make + reset (s) | targets met |"
     )
-    lines = [head, "|" + "---|" * 9]
+    lines = [head, "|" + "---|" * 10]
     for r in records:
-        ratios = []
-        for key in ("overhead_ratio_random", "overhead_ratio_baseline"):
-            cell = f"{r[key]:.2f}"
+        cells = []
+        for key, fmt in (
+            ("env_steps_per_s", ".0f"),
+            ("baseline_env_steps_per_s", ".0f"),
+            ("realtime_factor", ".2g"),
+            ("overhead_ratio_random", ".2f"),
+            ("overhead_ratio_baseline", ".2f"),
+        ):
+            cell = format(r[key], fmt)
             if r["env"] in old:
-                cell += f" ({old[r['env']][key]:.2f})"
-            ratios.append(cell)
+                cell += f" ({format(old[r['env']][key], fmt)})"
+            cells.append(cell)
         n = int(round(r["control_dt"] / r["physics_dt"]))
         lines.append(
             f"| `{r['env'].split('/')[-1]}` | {_ms(r['physics_dt'])} x {n} | "
-            f"{r['env_steps_per_s']:.0f} | {r['realtime_factor']:.2g} | {ratios[0]} | "
-            f"{ratios[1]} | {r['vector_speedup_2']:.2f} | {r['make_s']:.3f} | "
+            + " | ".join(cells)
+            + f" | {r['vector_speedup_2']:.2f} | {r['make_s']:.3f} | "
             f"{'yes' if targets_met(r) else 'no'} |"
         )
     return "\n".join(lines)
