@@ -36,7 +36,8 @@ import pybullet
 
 import contactgym
 
-#: issue 8's targets: overhead ratio with random actions, with the baseline, creation time (s)
+#: The throughput targets (README, Throughput): overhead ratio with random actions, with the
+#: baseline, creation time (s)
 TARGETS = {"overhead_ratio_random": 2.0, "overhead_ratio_baseline": 3.0, "make_s": 0.5}
 
 

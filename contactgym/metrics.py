@@ -23,7 +23,7 @@ def tail(x, fraction: float = 0.2):
 
 
 def overshoot_pct(actual, desired) -> float:
-    """max(actual - desired)/desired in %, over the series (spec 7.25), clipped at 0."""
+    """max(actual - desired)/desired in %, over the series (docs/papers.md T25), clipped at 0."""
     actual, desired = np.asarray(actual, float), np.asarray(desired, float)
     ok = np.abs(desired) > 1e-9
     if not np.any(ok):

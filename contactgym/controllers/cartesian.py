@@ -3,11 +3,11 @@
     PD     (27):  tau = J^T [K_p x~ - K_v x']                          + g(q) + f^(q')
     Pascal (34):  tau = J^T [K_p l_p psi(x~/l_p) - K_v l_v psi(x'/l_v)] + g(q) + f^(q')
 
-x~ = x_d - x, psi(x) = tanh(x) (1 + tanh^{2j} x)^{1/(2j)} (:mod:`.free_motion`), f^ the viscous
-plus smoothed-Coulomb friction model of the robot table (spec A18), evaluated at the observed
-velocity. The laws are written in joint space with J^T (the paper's (27) mixes spaces, spec
-002.2); for DRILL-BOT J = I. The policy reads the observation (measured tip position and velocity,
-set-point) and the model in ``env.controller_context()`` only. With DRILL-BOT's model
+x~ = x_d - x, psi(x) = tanh(x) (1 + tanh^{2j} x)^{1/(2j)} (:mod:`.free_motion`), f^ the viscous plus
+smoothed-Coulomb friction model of the robot table (docs/papers.md A18), evaluated at the observed
+velocity. The laws are written in joint space with J^T (the paper's (27) mixes spaces,
+docs/papers.md AN6); for DRILL-BOT J = I. The policy reads the observation (measured tip position
+and velocity, set-point) and the model in ``env.controller_context()`` only. With DRILL-BOT's model
 (:class:`~contactgym.models.arms.CartesianModel`: J = I, constant g, diagonal D) the policy
 evaluates the same law axis by axis on Python floats, in the generic path's order of
 operations, so its torques are bitwise those of ``jacobian_transpose_torque`` (tested) at a
@@ -20,24 +20,24 @@ Gains (how they were chosen):
   and a peak actuator force K_p 0.1 m = (1800, 720, 270) N on the largest step (0.1 m per axis),
   under half the 3996 N limit, so neither law ever saturates. Pascal uses the same K_p, K_v in SI
   units (l_p = 1 m, l_v = 1 m/s): the paper's (34) literally; equal linearisation at the origin.
-* ``pascal_peak*`` (equal peak actuator force for the largest step, spec A16): the position error
-  is expressed in units of l_p = 3 cm, so psi saturates on a 0.1 m step, and
-  K_p^Pascal l_p psi(0.1/l_p) = K_p^PD 0.1 (the spec's K_p^PD |x~_0| = 2^{1/(2j)} K_p^Pascal, exact
-  to 0.4 % at this saturation); K_v and the velocity unit are PD's. 3 cm is the smallest unit on
-  the grid {1, 2, 3, 5, 10} cm for which the peak force of every j in {1, 2, 3} stays the t = 0
-  force, i.e. equal to PD's: with 1 cm the saturated law overshoots and peaks later at 2238 N
-  (j = 1), and larger units saturate less and lose part of the gain (L2 15.06 mm at 10 cm vs
-  14.07 mm at 3 cm, j = 1, 5 s run of the largest step).
+* ``pascal_peak*`` (equal peak actuator force for the largest step, docs/papers.md A16): the
+  position error is expressed in units of l_p = 3 cm, so psi saturates on a 0.1 m step, and
+  K_p^Pascal l_p psi(0.1/l_p) = K_p^PD 0.1 (the saturated limit K_p^PD |x~_0| = 2^{1/(2j)}
+  K_p^Pascal l_p, exact to 0.4 % at this saturation); K_v and the velocity unit are PD's. 3 cm is
+  the smallest unit on the grid {1, 2, 3, 5, 10} cm for which the peak force of every j in {1, 2, 3}
+  stays the t = 0 force, i.e. equal to PD's: with 1 cm the saturated law overshoots and peaks later
+  at 2238 N (j = 1), and larger units saturate less and lose part of the gain (L2 15.06 mm at 10 cm
+  vs 14.07 mm at 3 cm, j = 1, 5 s run of the largest step).
 * ``pd_tuned`` / ``pascal_peak_tuned``: the same force budgets, each law with its own K_v
   multiplier picked from a 13-point grid (0.4 ... 1.6 x the critical K_v) for the least L2 on the
   largest step (5 s run), so both get the same tuning effort (``tune_damping`` reproduces the
   choice): 0.5 for PD (13.77 mm), 0.7 for Pascal (13.67 mm); Pascal at 0.4-0.5 exceeds PD's
   peak force and is excluded.
 
-Friction compensation mismatch (spec A18, env ``coulomb_scale``): under-compensation is harmless
-(it adds damping); over-compensating the smoothed Coulomb term by 25 % (true Coulomb 0.8 x the
-model) gives a near-zero-speed negative damping 0.2 F_c / v_s = (1000, 800, 600) N s/m that beats
-K_v + D = (1220, 495, 190) N s/m on y and z: a limit cycle of 0.07 mm (y) and 0.17 mm (z)
+Friction compensation mismatch (docs/papers.md A18, env ``coulomb_scale``): under-compensation is
+harmless (it adds damping); over-compensating the smoothed Coulomb term by 25 % (true Coulomb 0.8 x
+the model) gives a near-zero-speed negative damping 0.2 F_c / v_s = (1000, 800, 600) N s/m that
+beats K_v + D = (1220, 495, 190) N s/m on y and z: a limit cycle of 0.07 mm (y) and 0.17 mm (z)
 amplitude, with exact or filtered velocity alike, so the 0.1 mm target is not held there.
 """
 
@@ -64,13 +64,13 @@ PASCAL_TUNED_KV = 0.7
 
 def equal_peak_kp(kp_pd, step: float = LARGEST_STEP, unit: float = PEAK_POSITION_UNIT, j: int = 1):
     """K_p of Pascal with the same t = 0 actuator force as PD on a ``step`` error:
-    K_p l_p psi(step / l_p) = K_p^PD step (spec A16)."""
+    K_p l_p psi(step / l_p) = K_p^PD step (docs/papers.md A16)."""
     return np.asarray(kp_pd, float) * step / (unit * psi(step / unit, j))
 
 
 class CartesianRegulator(Policy):
     """Cartesian PD (27) with gravity and friction compensation; ``friction_scale`` scales the
-    compensation (1 = the nominal model, 0.8/1.2 the spec's +-20 % mismatch)."""
+    compensation (1 = the nominal model, 0.8/1.2 the +-20 % mismatch of docs/papers.md A18)."""
 
     law = "pd"
     default_gains = {"kp": tuple(KP), "kv": tuple(KV), "friction_scale": 1.0}

@@ -1,8 +1,8 @@
 """Decentralised position/force controller-observer for cooperative robots (paper 000), numpy only.
 
-One law per arm, equations (9)-(24) of Arteaga, Gudino-Lau & Maya-Ortiz (2007) with the
-reconstructions of spec 000.2 (Q = I - J^+ J [A1], q'_o = q^' - Lambda z [A2, (15)], the first term
-of (18) along q^' [A3]):
+One law per arm, equations (9)-(24) of Arteaga, Gudino-Lau & Maya-Ortiz (2007) as reconstructed
+in docs/papers.md AN1 (Q = I - J^+ J, A1; q'_o = q^' - Lambda z in (15), A2; the first term of
+(18) along q^', A3):
 
     (9)   q'_r  = Q (q'_d - Lambda (q^ - q_d)) + J^+ (p'_d - beta dp + xi_bar phi_f + xi dF)
     (18)  q''_r = Q (q''_d - Lambda (q^' - q'_d)) + J^+ (p''_d - beta dp' + xi_bar zeta + xi dlam)
@@ -13,10 +13,10 @@ of (18) along q^' [A3]):
     (11)  dF = int (lam - lam_d)
     (12)-(14)  w' = -A w + dlam,  phi_f = B w,  zeta = -A phi_f + B dlam
 
-Q' and J^+' along the observer velocity q'_o are computed analytically from J_phi' (spec 000.2,
-the rank-1 case of :func:`contactgym.models.projections.projections_dot`, applied to vectors);
-no signal is differentiated numerically.
-In free motion (before the grasp and after the release) Q = I and J_phi = 0 (spec 000.2).
+Q' and J^+' along the observer velocity q'_o are computed analytically from J_phi'
+(docs/papers.md AN2, the rank-1 case of :func:`contactgym.models.projections.projections_dot`,
+applied to vectors); no signal is differentiated numerically.
+In free motion (before the grasp and after the release) Q = I and J_phi = 0 (docs/papers.md AN3).
 
 ``velocity="numdiff"`` is the comparison of the paper's introduction: the same law fed with a
 filtered backward difference of q instead of the observer (q^ = q, z = 0, q'_o = q^' = the
@@ -40,7 +40,7 @@ class CooperativeArmLaw:
 
     Args:
         arm: :class:`~contactgym.models.arms.AnthropomorphicModel` of the robot.
-        sign: +1 for phi = x - b, -1 for phi = b - x (spec A6: compression positive).
+        sign: +1 for phi = x - b, -1 for phi = b - x (docs/papers.md A6: compression positive).
         plane: b (m), the constraint plane x = b of the pad point.
         pad_offset: world vector from the tip-link origin to the pad's contact point (3,).
         dt: control period T_s (s).
@@ -85,7 +85,7 @@ class CooperativeArmLaw:
         self._alpha = T / (T + self.filter_tc)  # "numdiff" low-pass
 
     def reset(self, q0):
-        self._q_hat = [float(v) for v in q0]  # initial q^ = q(0), v = 0 (spec 000.2)
+        self._q_hat = [float(v) for v in q0]  # initial q^ = q(0), v = 0 (docs/papers.md AN3)
         self._v = [0.0, 0.0, 0.0]
         self.w = 0.0
         self.dF = 0.0
@@ -102,7 +102,7 @@ class CooperativeArmLaw:
     dq_o = property(lambda self: np.array(self._dq_o), doc="Velocity estimate q'_o (15).")
 
     def references(self, x_d, dx_d, ddx_d):
-        """q_d = IK(x_d), q'_d = J^-1 x'_d, q''_d = J^-1 (x''_d - J' q'_d) (spec 000.2), as
+        """q_d = IK(x_d), q'_d = J^-1 x'_d, q''_d = J^-1 (x''_d - J' q'_d) (docs/papers.md AN1), as
         lists of 3 floats; a pure function of the pad reference, so the last result is reused
         while the reference holds still (the hold and press phases)."""
         key = tuple(np.asarray(v, float).tolist() for v in (x_d, dx_d, ddx_d))
@@ -127,7 +127,7 @@ class CooperativeArmLaw:
         arithmetic here)."""
         k, T = self._k, self.dt
         if constrained and not self.constrained:
-            self.w, self.dF = 0.0, 0.0  # contact onset: w = 0, dF = 0 (spec 000.2)
+            self.w, self.dF = 0.0, 0.0  # contact onset: w = 0, dF = 0 (docs/papers.md AN3)
         self.constrained = constrained
         (qd1, qd2, qd3), (vd1, vd2, vd3), (ad1, ad2, ad3) = self.references(x_d, dx_d, ddx_d)
         q1, q2, q3 = q
@@ -151,7 +151,7 @@ class CooperativeArmLaw:
         if constrained:
             arm, sign, B = self.arm, self.sign, self._B
             # J_phi = sign J_x(q) (the row j), J^+ = j^T (j j^T)^-1, Q = I - J^+ j (2.19-2.21)
-            # and their derivatives along q'_o (spec 000.2): with S = (j j^T)^-1,
+            # and their derivatives along q'_o (docs/papers.md AN2): with S = (j j^T)^-1,
             # dJ^+ = dj^T S - J^+ (dj j^T + j dj^T) S, dQ = -(dJ^+ j + J^+ dj)
             j1, j2, j3 = (sign * v for v in arm.jacobian(q)[0].tolist())
             g1, g2, g3 = (sign * v for v in arm.jacobian_dot(q, (o1, o2, o3))[0].tolist())
@@ -202,9 +202,10 @@ class CooperativeArmLaw:
         return tau
 
 
-#: The paper's gains (spec 000.3), beta = Lambda (spec A5), used unchanged: they violate Theorem
-#: 1's sufficient conditions [34]-[35] (spec 000.5) but meet the sampled-data ones on our arms along
-#: the whole grasped path: m_eff (xi_bar B + xi) in [0.33, 0.44] (A465) and [0.17, 0.25] (A255),
+#: The paper's gains (paper 000 section 3), beta = Lambda (docs/papers.md A5), used unchanged: they
+#: violate Theorem 1's sufficient conditions (34)-(35) (docs/papers.md A12) but meet the
+#: sampled-data ones (docs/papers.md AN4) on our arms along the whole grasped path:
+#: m_eff (xi_bar B + xi) in [0.33, 0.44] (A465) and [0.17, 0.25] (A255),
 #: K_R T_s / lambda_min(H) <= 0.52 (A465) and 0.39 (A255), with the reflected motor inertia lumped
 #: into the link inertias (contactgym.models.arms). "numdiff" adds a 20 ms low-pass (not tuned).
 PAPER_GAINS = {

@@ -7,7 +7,7 @@ with x~ = x_d - x and psi(x) = tanh(x) (1 + tanh^{2j}(x))^{1/(2j)} element-wise.
 the same laws to approach a surface and to recover a lost contact.
 
 Units of the Pascal argument. Paper 002 applies psi to the raw error in whatever unit its software
-used (not stated, spec A16), so the law depends on the unit. We write the Pascal terms as
+used (not stated, docs/papers.md A16), so the law depends on the unit. We write the Pascal terms as
 
     K_p l_p psi(x~ / l_p)   and   K_v l_v psi(x' / l_v)
 

@@ -9,17 +9,18 @@ One inner loop serves every baseline and the RL wrappers:
 on top of which a *schedule* chooses (M_d, B_d) of the normal axis each control period:
 
 * ``"fixed"``: constant M_d, B_d.
-* ``"mass_switching"``: the reconstructed law (37) (spec 003.2, A19): M_d = M_min when x' x'' < 0
-  (kinetic energy turning into elastic energy), M_max when x' x'' > 0, hold when x' x'' = 0, on
-  the *measured* velocity and acceleration; with the stop-switching rule of A23 under noise.
-* ``"mass_switching_readjust"``: plus the damping readjustment (42)-(50) (spec 003.3) in the
-  "literal" ([50] as printed: B_d += 4 w^2) or "minimal" (ours: B_d = 1.01 sqrt(B_d^2 + 4 M_min^2
-  w^2), which needs no knowledge of B_e) mode.
+* ``"mass_switching"``: the reconstructed law (37) (docs/papers.md A19, AN9):
+  M_d = M_min when x' x'' < 0 (kinetic energy turning into elastic energy), M_max when x' x'' > 0,
+  hold when x' x'' = 0, on the *measured* velocity and acceleration; with the stop-switching rule
+  of docs/papers.md A23 under noise.
+* ``"mass_switching_readjust"``: plus the damping readjustment (42)-(50) (docs/papers.md A21, AN10)
+  in the "literal" ([50] as printed: B_d += 4 w^2) or "minimal"
+  (ours: B_d = 1.01 sqrt(B_d^2 + 4 M_min^2 w^2), which needs no knowledge of B_e) mode.
 
 Discretisation (ours): the target (8) is held over a control period T with the damping term
 integrated exactly, X''_d = N/M_d * (1 - exp(-a))/a with a = B_d T / M_d and N the numerator of
 (8). For a -> 0 this is (8); for the literal [50] damping (a ~ 40 at T = 10 us) it is the
-dead-beat velocity stop instead of the explicit-Euler blow-up the spec warns about (003.3).
+dead-beat velocity stop instead of the explicit-Euler blow-up (docs/papers.md AN10).
 
 Wrappers drive the loop through :meth:`ImpactImpedancePolicy.act_impedance` (any M_d, B_d, K_d
 per step) or by setting ``policy.schedule``'s current values.
@@ -109,10 +110,10 @@ class MassSwitching:
 class DampingReadjust:
     """(41)-(50): the reduction (M_min) phases get a damping that grows from phase to phase.
 
-    The frequency of the last reduction phase is w = pi / (2 (t_f - t_i)) [42] (a quarter
-    period); the next value is computed then and applied from the next reduction phase on
-    (spec 003.3 timing). Rising phases use ``B_nom`` (A25). ``max_updates`` caps the updates
-    (once a phase is overdamped [42] no longer measures a frequency).
+    The frequency of the last reduction phase is w = pi / (2 (t_f - t_i)) [42] (a quarter period);
+    the next value is computed then and applied from the next reduction phase on
+    (docs/papers.md AN10). Rising phases use ``B_nom`` (docs/papers.md A25). ``max_updates`` caps
+    the updates (once a phase is overdamped [42] no longer measures a frequency).
     """
 
     def __init__(
@@ -161,8 +162,8 @@ class DampingReadjust:
 
 
 class StopSwitching:
-    """A23: stop switching once a whole phase (between two switches) had max|v| < factor *
-    (velocity-noise bound). Disabled when the bound or the factor is 0."""
+    """Stop switching once a whole phase (between two switches) had max|v| < factor *
+    (velocity-noise bound) (docs/papers.md A23). Disabled when the bound or the factor is 0."""
 
     def __init__(self, velocity_noise: float, factor: float = 3.0):
         self.threshold = float(factor) * float(velocity_noise)
@@ -188,11 +189,11 @@ class ImpactImpedancePolicy(Policy):
     """The three impact baselines on one inner loop (module docstring); works for the slider
     (``Impact-v0``) and the planar arm (``ArmImpact-v0``) through the context's ``plant``.
 
-    Gains (normal axis): ``M_d`` (fixed mass), ``M_min``/``M_max`` (switching), ``B_d``
-    (nominal damping), ``K_d``, ``stop_factor`` (A23; 0 disables), ``stop_hold`` (after the stop:
-    0 = hold M_max as A23 says, 1 = hold M_min with the "minimal" damping of the first measured
-    reduction phase, ours), ``margin``/``max_updates``/``debounce`` (readjust: the phase-end
-    debounce time, s, against chattering under noise). The ``schedule`` and the readjust
+    Gains (normal axis): ``M_d`` (fixed mass), ``M_min``/``M_max`` (switching), ``B_d`` (nominal
+    damping), ``K_d``, ``stop_factor`` (docs/papers.md A23; 0 disables), ``stop_hold`` (after the
+    stop: 0 = hold M_max as A23 says, 1 = hold M_min with the "minimal" damping of the first
+    measured reduction phase, ours), ``margin``/``max_updates``/``debounce`` (readjust: the
+    phase-end debounce time, s, against chattering under noise). The ``schedule`` and the readjust
     ``mode`` are constructor options.
     """
 
@@ -282,7 +283,7 @@ class ImpactImpedancePolicy(Policy):
             if g["stop_hold"] and math.isfinite(self.tracker.omega_hat):
                 # ours: hold M_min with the "minimal" damping of the first measured phase
                 return sw.M_min, self.tracker.minimal_damping(g["B_d"])
-            return sw.M_max, g["B_d"]  # A23 as written: hold M_max
+            return sw.M_max, g["B_d"]  # docs/papers.md A23 as written: hold M_max
         if self.schedule == "mass_switching_readjust":
             return sw.M, B_reduction
         return sw.M, g["B_d"]
@@ -385,7 +386,7 @@ class PlanarArmPlant:
     """Task state and decoupling (7) of the planar arm in joint space (task X = (x, y, phi)):
     tau = H J^-1 (X''_d - J' q') + C q' + D q' + g - J^T F, with the model's closed forms
     (H, C, g [B.16-B.35]; D diagonal) and J, J' q' and the pose (B.4-B.5,
-    spec 1.1) in closed form on plain floats (below; the same formulas as ``model.fk`` and
+    docs/papers.md TN1) in closed form on plain floats (below; the same formulas as ``model.fk`` and
     ``model.jacobian``, one sin/cos per link angle)."""
 
     def __init__(self, model):
@@ -424,7 +425,7 @@ class PlanarArmPlant:
         )
 
     def _jacobian_rows(self, s, c):
-        """The rows (x, y) of the analytic Jacobian (spec 1.1); the phi row is (1, 1, 1)."""
+        """Rows (x, y) of the analytic Jacobian (docs/papers.md TN1); the phi row is (1, 1, 1)."""
         a1, a2, a3 = self._a
         s1, s12, s123 = s
         c1, c12, c123 = c

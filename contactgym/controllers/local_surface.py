@@ -19,7 +19,7 @@ class LocalSurfaceEstimator:
     Args:
         delay_steps: tau / T, the differencing delay in samples (>= 1).
         min_force: below this force magnitude (N) the contact counts as lost and the previous
-            normal is kept (spec 7.27).
+            normal is kept (docs/papers.md T27).
         smoothing: optional first-order low-pass of the normal, the weight in [0, 1) of the
             previous normal per sample (0, the default, is the thesis's raw f_e/||f_e||); against
             sensor noise and the friction-direction flips of a slow stick-slip contact.

@@ -13,7 +13,7 @@ with e_f = W_x^T theta^_S - f_e/||f_e|| (3.17). Desired trajectory on the *estim
 plane y_d = y0 - (theta^_1/theta^_2)(x_d - x0) (5.8); circle x_d = R^ cos th + h^, y_d = R^ sin th
 + k (5.15-5.16); phi_d = atan2(-g^_y, -g^_x), g^ = W_x^T theta^ (5.9).
 
-Discretisation (the spec's section 8 warns that a naive one diverges on the circle):
+Discretisation (a naive one diverges on the circle, docs/papers.md TN6):
 - Gamma_S in information form, implicit Euler of d(Gamma^-1)/dt = -beta Gamma^-1 + W W^T:
   Gamma^-1_{k+1} = (Gamma^-1_k + T W W^T)/(1 + beta T), frozen while ||Gamma_S||_2 > rho (3.67).
 - The least-squares term -gamma Gamma W e_f is linear in theta^; it is taken implicitly:
@@ -26,7 +26,7 @@ Discretisation (the spec's section 8 warns that a naive one diverges on the circ
 - q_d', q_d'' are the analytic derivatives for the current (frozen) estimate (no numerical
   differentiation of q_d, which jumps with theta^); q_r'' differentiates only the force-free part
   of (3.58) — Q^(q_d'' - k_p dq~') + xi J^^+ d lambda — dropping the measured d lambda' term and the
-  derivatives of Q^, J^^+ (spec 3.5 [REC]).
+  derivatives of Q^, J^^+ (docs/papers.md T22).
 theta^_R starts at the model's values (the simulated arm is the model); Gamma_R = gamma_R I.
 """
 
@@ -45,7 +45,7 @@ _I2.setflags(write=False)
 
 
 def regressor_W(kind, x, k=0.0):
-    """W_x(x): plane I (3.18-3.22); circle [[x, y - k], [-1, 0]] ([CORR] 5.14)."""
+    """W_x(x): plane I (3.18-3.22); circle [[x, y - k], [-1, 0]] (docs/papers.md T10)."""
     if kind == "plane":
         return _I2  # read-only constant
     return np.array([[x[0], x[1] - k], [-1.0, 0.0]])
@@ -92,16 +92,17 @@ class SurfaceAdaptive(Policy):
     """(3.56)-(3.67).
 
     Gains (the thesis gives none), tuned on plane80 and circle at T = 3 ms:
-    - k_p = 20 1/s, xi = 0.001, k_Fi = 10 1/s (spec 8 prototype values);
+    - k_p = 20 1/s, xi = 0.001, k_Fi = 10 1/s (the prototype values of docs/papers.md TN5);
     - K_v = diag(40, 40, 10): a scalar 40 saturates the 40 N m joint-3 torque on the first
       sample (a 3 deg orientation error times K_v k_p), which lifted the tip off plane80;
     - gamma = 40, Gamma_S(0) = 50 I, beta = 0.2, rho = 100: a large initial gain so that the
-      estimate agrees with the first force samples before the arm moves (with the spec's
+      estimate agrees with the first force samples before the arm moves (with the prototype's
       Gamma_S(0) = 0.05 I the initial 20 deg orientation error of the thesis's guess lost the
       contact at t = 0.05 s), then Gamma_S decays to beta (W W^T)^-1 with time constant 1/beta,
       which filters sensor noise (final force error with 0.5 N noise on plane80: 19 / 14 / 4 N
       for beta = 50 / 1 / 0.2);
-      rho >= ||Gamma_S(0)|| and >= beta/lambda_min(W W^T) (spec 6) so (3.67) does not freeze it;
+      rho >= ||Gamma_S(0)|| and >= beta/lambda_min(W W^T) so (3.67) does not freeze it
+      (docs/papers.md TN7);
     - gamma_R = 0: the simulated arm is the model, theta^_R starts exact (3.65 is implemented);
     - cross = 0: the explicit cross terms of (3.66) are dropped (cross = 1 leaves a 3.8 mm /
       7.5 N final error on plane80 and 5.8 mm / 11 N on the circle; the least-squares term

@@ -4,17 +4,18 @@
     dq~ = q - q_d (3.7),  d lambda = lambda - lambda_d (3.8),  dF = int d lambda (3.9)
 
 J_phi = (f_e^T/||f_e||) J(q) (3.5) comes from the measured force; q_d lies on the local tangent
-line through the delayed measured point x(t - tau) (5.1, spec 3.2 item 2) and is rebuilt every
+line through the delayed measured point x(t - tau) (5.1, docs/papers.md T21) and is rebuilt every
 sample. Progress references:
-- "x" (the thesis's plane runs): x_d from the task, y_d on the local line (spec 3.2).
+- "x" (the thesis's plane runs): x_d from the task, y_d on the local line (docs/papers.md TN2).
 - "angle" (circle runs): theta_d is the direction of the outward normal, which the force measures
   (theta_n = atan2(n_y, n_x)), so the desired point is the delayed point moved along the local
   tangent by ``arc_radius`` (theta_d - theta_n) — a local law needing no surface parameters
   (``arc_radius`` is a nominal curvature radius, a gain; the loop closes on the measured normal).
 Orientation phi_d = atan2(-n_y, -n_x) (5.2, tool into the surface).
 
-Integrators are pre-loaded at reset (spec 8): k_i int dq~ = -g(q0) and k_F dF = J_phi g/(J_phi
-J_phi^T), so the first torque is the static g - J_phi^T lambda_d and no force spike appears.
+Integrators are pre-loaded at reset (docs/papers.md TN3): k_i int dq~ = -g(q0) and
+k_F dF = J_phi g/(J_phi J_phi^T), so the first torque is the static g - J_phi^T lambda_d and no
+force spike appears.
 A lost contact (||f_e|| below ``min_force``) hands over to :class:`ContactRecovery`.
 """
 
@@ -151,7 +152,7 @@ class SurfacePIDLocal(Policy):
         self.q_d = None
 
     def _preload(self, q, j):
-        """Integrator states that make the first torque g(q) - J_phi^T lambda_d (spec 8)."""
+        """Integrators that make the first torque g(q) - J_phi^T lambda_d (docs/papers.md TN3)."""
         grav = self.model.gravity(q).tolist()
         ki, kF = self.gains["ki"], self.gains["kF"]
         ki0, ki1, ki2 = _axes(ki)

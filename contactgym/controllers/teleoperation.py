@@ -7,13 +7,13 @@ Three pieces, each a small class:
   baseline (:class:`PaperSlave`) wraps it, and the env runs it itself when ``operator="agent"``.
 - :class:`MasterSide` — the virtual surface (4.4)-(4.5), the virtual force (4.7), the master
   law (4.15)-(4.17) and, for ``operator="human"``, the closed loop master + human model
-  (4.8)-(4.10) in the reduced explicit form recommended by the spec (A.66-A.68, spec section 4).
+  (4.8)-(4.10) in the reduced explicit form of thesis (A.66)-(A.68) (docs/papers.md TN8).
 - :class:`HumanIntent` — the operator's intended master path (thesis 5.2.2: 7 cm in x, then
   7 cm in y, quintics (5.7); z on the virtual surface) and commanded force 2 + sin t (5.19).
 
 Sign conventions: the slave's measured force f_e is the force the sphere exerts on the slave tip
-(outward normal n = f_e/||f_e||, spec 7.28), so J_phi = n^T J (3.5) and the slave pushes with
--J_phi^T lambda_d. ``tau_h`` is the thesis's [4.1] human torque (it enters the master with a
+(outward normal n = f_e/||f_e||, docs/papers.md T28), so J_phi = n^T J (3.5) and the slave pushes
+with -J_phi^T lambda_d. ``tau_h`` is the thesis's [4.1] human torque (it enters the master with a
 minus sign); the env's agent action is the operator's *applied* torque, -tau_h.
 """
 
@@ -78,13 +78,13 @@ class SlaveLaw:
         tau_s = -Q_s (k_vs dq~ + k_ps q~ + k_is int q~) - J_phis^T (lambda_ref - k_Fs dF_s)
 
     q~ = q_s - q_ds, dF_s = int (lambda_s - lambda_ref), J_phis = (f_e^T/||f_e||) J_s (4.14),
-    lambda_ref = k lambda_ds (spec 7.18: the slave's reference is the scaled one). The desired
-    point is the received reference projected on the local tangent plane through the delayed
-    measured point (thesis 3.2 algorithm, spec section 3.2), q_ds = IK_s of it, and
+    lambda_ref = k lambda_ds (docs/papers.md T18: the slave's reference is the scaled one). The
+    desired point is the received reference projected on the local tangent plane through the delayed
+    measured point (the per-sample algorithm of docs/papers.md TN2), q_ds = IK_s of it, and
     dq_ds = J_s^-1 (I - n n^T) dx_ref.
 
     The force integrator is pre-loaded at the first sample so that the initial torque holds the
-    normal part of gravity (spec section 8: with tau(0) = 0 gravity would load the surface):
+    normal part of gravity (docs/papers.md TN3: with tau(0) = 0 gravity would load the surface):
     k_Fs dF_s = (J_phi J_phi^T)^-1 J_phi g(q0). The tangent integrator starts at zero, as in the
     thesis: the tangent PID takes up the small tangential gravity torque (~3 N m at the sphere
     top) in a short position transient, where the k_vs trade-off shows (pre-loading it too left
@@ -138,7 +138,7 @@ class SlaveLaw:
         self.missed = 0 if in_contact else self.missed + 1
         self.had_contact = self.had_contact or in_contact
         if self.had_contact and self.missed >= self.loss_samples:
-            # contact lost: free-motion recovery towards the last contact point (spec 7.27)
+            # contact lost: free-motion recovery towards the last contact point (docs/papers.md T27)
             self.mode = "recovery"
             self.loaded = False
             target = FreeMotionLaw.retreat_target(self.last_contact_point, n, self.recovery_depth)
@@ -189,9 +189,9 @@ class SlaveLaw:
         return np.array([j1 * c - w1, j2 * c - w2, j3 * c - w3])
 
 
-#: Published slave gains (the thesis gives none, spec 7.15), chosen for the spatial A465 table with
-#: the reflected motor inertia lumped into the links (tangent-space inertia 1.6-5.8 kg m^2 on the
-#: S3 path, H_33 = 1.85 kg m^2):
+#: Published slave gains (the thesis gives none, docs/papers.md T15), chosen for the spatial A465
+#: table with the reflected motor inertia lumped into the links (tangent-space inertia
+#: 1.6-5.8 kg m^2 on the S3 path, H_33 = 1.85 kg m^2):
 #: - k_ps = 4000 (tangent natural frequency 26-50 rad/s). Stiffer is possible for the slave alone
 #:   (k_ps T^2 / H_33 = 0.002), but in the human-mode master-slave loop the master's normal motion
 #:   (lambda_v following lambda_s, its Cartesian image J_m J_phiv^+ not normal) enters the slave's
@@ -281,7 +281,7 @@ make_paper_high_kvs = make_paper_kvs("high")
 
 
 class HumanIntent:
-    """The operator's intended master motion and commanded force (thesis 5.2.2, spec 7.14).
+    """The operator's intended master motion and commanded force (thesis 5.2.2, docs/papers.md T14).
 
     Master tip (master frame): x_d = c_m + (dx s(t; t0, t1), dy s(t; t1, t2), z_d), quintics
     (5.7) with (t0, t1, t2) = (0, 5, 10) s by default, z_d on the virtual tangent plane
@@ -385,18 +385,18 @@ class MasterSide:
       (4.4)-(4.5), evaluated in Cartesian form n^T (x_m(t) - x_m(t - tau)) by the foundation's
       :class:`LocalSurfaceEstimator`.
     - Virtual force (4.7): lambda_v = J_phiv dq_m + 2 zeta w_n phi_v + w_n^2 int phi_v. At each
-      first contact w_n^2 int phi_v = lambda_s, so lambda_v = lambda_s there (spec 7.20).
+      first contact w_n^2 int phi_v = lambda_s, so lambda_v = lambda_s there (docs/papers.md T20).
       Without contact lambda_v = 0, the master's normal motion stops and the integrators hold.
     - Master law (4.15): tau_m = Y_m theta_m - J_phiv^T (k_pv dl_vs + k_Fiv dF_vs),
       dl_vs = lambda_v - lambda_s, dF_vs = int dl_vs (4.16)-(4.17). :meth:`feedback_torque` is
       the second term; the env supplies the model term Y_m theta_m.
-    - Human operator (:meth:`human_velocity`): with exact cancellation [4.1] + (4.8) + (4.15)
-      give the algebraic condition (A.66-A.68); its projections give the spec's explicit ODE
-      dq_m = Q_v [dq_d - (k_ph q~_m + k_ih int q~_m)/k_vh] + J_phiv^+ v_n, where the normal rate
-      v_n makes lambda_v equal lambda_v* = [k_pv l_s + k_fh k l_ds - k_Fiv dF_vs - k_Fih dF_vd]
-      / (k_pv + k_fh). v_n is solved for lambda_v at the *next* sample (an implicit step of the
-      spec's v_n = lambda_v* - 2 zeta w_n phi_v - w_n^2 int phi_v): the explicit step is unstable
-      for w_n T > 0.5 because phi_v is itself a backward difference.
+    - Human operator (:meth:`human_velocity`): with exact cancellation [4.1] + (4.8) + (4.15) give
+      the algebraic condition (A.66-A.68); its projections give the explicit ODE of
+      docs/papers.md TN8, dq_m = Q_v [dq_d - (k_ph q~_m + k_ih int q~_m)/k_vh] + J_phiv^+ v_n, where
+      the normal rate v_n makes lambda_v equal lambda_v* = [k_pv l_s + k_fh k l_ds - k_Fiv dF_vs -
+      k_Fih dF_vd] / (k_pv + k_fh). v_n is solved for lambda_v at the *next* sample (an implicit
+      step of the explicit v_n = lambda_v* - 2 zeta w_n phi_v - w_n^2 int phi_v): the explicit step
+      is unstable for w_n T > 0.5 because phi_v is itself a backward difference.
     """
 
     def __init__(self, kinematics, dt, gains, force_scale=10.0, delay_steps=1, min_force=0.05):
@@ -455,7 +455,8 @@ class MasterSide:
             self.lam_v = 0.0
             return 0.0
         if not self.was_contact:
-            self.int_phi = self.lam_s / wn**2  # spec 7.20: lambda_v = lambda_s at first contact
+            # docs/papers.md T20: lambda_v = lambda_s at first contact
+            self.int_phi = self.lam_s / wn**2
             self.was_contact = True
         else:
             self.int_phi += T * self.phi_v
@@ -479,7 +480,7 @@ class MasterSide:
         return -self.j * (g["k_pv"] * (self.lam_v - self.lam_s) + g["k_Fiv"] * self.dF_vs)
 
     def human_torque(self, q, dq, q_d, dq_d, lam_cmd) -> np.ndarray:
-        """tau_h of the human model (4.8) with the [CORR] transpose (spec 7.17)."""
+        """tau_h of the human model (4.8) with the [CORR] transpose (docs/papers.md T17)."""
         g = self.g
         w = g["k_vh"] * (dq - dq_d) + g["k_ph"] * (q - q_d) + g["k_ih"] * self.int_q
         tau = tangent_part(self.j, w)
@@ -498,7 +499,7 @@ class MasterSide:
         return num / (g["k_pv"] + g["k_fh"])
 
     def human_velocity(self, q, q_d, dq_d, lam_cmd) -> np.ndarray:
-        """Master joint velocity of the reduced closed loop (spec section 4 [REC]), (3,)."""
+        """Master joint velocity of the reduced closed loop (docs/papers.md TN8), (3,)."""
         return np.array(self.human_velocity_floats(q, q_d, dq_d, lam_cmd))
 
     def human_velocity_floats(self, q, q_d, dq_d, lam_cmd) -> tuple:

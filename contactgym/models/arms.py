@@ -3,17 +3,17 @@
 Each robot has one parameter table (a :class:`~contactgym.models.chain.ChainSpec` built by a
 function below). The URDF in ``assets/`` is generated from that table, and :class:`ArmModel`
 computes its kinematics and dynamics from it; the planar A465 additionally has the thesis's
-closed form (:class:`PlanarA465Model`, thesis App. B with the spec's corrections), which the tests
-check against both the table model and PyBullet.
+closed form (:class:`PlanarA465Model`, thesis App. B with the corrections of
+docs/papers.md T1-T3), which the tests check against both the table model and PyBullet.
 
 | robot | source | status |
 |---|---|---|
 | planar A465 (joints 2, 3, 5) | thesis Table B.1-B.3 | paper values (p2, p5, C corrected) |
-| spatial A465 (joints 1-3) | spec 000.5 | placeholder, reflected motor inertia lumped in links |
-| spatial A255 (joints 1-3) | spec 000.5 | placeholder, reflected motor inertia lumped in links |
+| spatial A465 (joints 1-3) | docs/papers.md A11 | placeholder, reflected motor inertia in links |
+| spatial A255 (joints 1-3) | docs/papers.md A11 | placeholder, reflected motor inertia in links |
 | haptic master (Phantom-like) | none | placeholder |
-| DRILL-BOT (PPP) | spec 002.1 | placeholder |
-| impact slider (1-DOF) | spec 003 / pybullet notes | placeholder |
+| DRILL-BOT (PPP) | docs/papers.md A15 | placeholder |
+| impact slider (1-DOF) | docs/papers.md AN13 | placeholder |
 """
 
 from __future__ import annotations
@@ -34,7 +34,7 @@ PAD_RADIUS = 0.02
 
 #: Thesis Table B.2 (link) and B.1 (DH) values of the planar A465.
 A465_PLANAR = {
-    "a": (0.33, 0.35, 0.07),  # DH link lengths a1..a3 (m); a3 = 0.07 used for FK/IK (spec 7.4)
+    "a": (0.33, 0.35, 0.07),  # DH link lengths a1..a3 (m); a3 = 0.07 for FK/IK (docs/papers.md T4)
     "m": (28.5, 16.6, 1.0),  # link masses (kg)
     "lc": (0.14, 0.14, 0.07),  # COM distances along each link (m)
     "J": (0.85, 0.70, 0.18),  # link inertias about the COM, normal to the plane (kg m^2)
@@ -111,7 +111,7 @@ def _anthropomorphic_spec(
         # A rounded rubber fingertip pad (spherical cap), not a flat plate: with 3 joints the pad
         # orientation follows the forearm pitch, so a flat plate would touch the object with an
         # edge whose contact points flicker as the pitch changes. A sphere gives one contact point
-        # with its normal along the object's face whatever the pitch (spec 000, our choice).
+        # with its normal along the object's face whatever the pitch (our choice for paper 000).
         tip_r = PAD_RADIUS
         tip_collision = ("sphere", (tip_r,), (0.0, 0.0, 0.0))
         tip_visual = ("sphere", (tip_r,), (0.0, 0.0, 0.0))
@@ -169,28 +169,28 @@ def _anthropomorphic_spec(
 
 
 def spatial_a465_spec(tip: str = "sphere") -> ChainSpec:
-    """CRS A465 joints 1-3 (placeholder, spec 000.5); a3 includes the locked wrist and tool."""
+    """CRS A465 joints 1-3 (placeholder, docs/papers.md A11); a3 spans the locked wrist and tool."""
     return _anthropomorphic_spec(
         "a465_spatial" + ("_pad" if tip == "pad" else ""),
         d1=0.33,
         a2=0.305,
         a3=0.53,
         masses=(10.0, 8.0, 5.0),
-        # The link inertias include the reflected motor/gear inertia of the spec 000.5 table
-        # (diag(3, 3, 1.5) kg m^2), lumped into the moment about each joint axis (y for the
+        # The link inertias include a placeholder reflected motor/gear inertia (docs/papers.md A11,
+        # diag(3, 3, 1.5) kg m^2), lumped into the moment about each joint axis (y for the
         # shoulder and elbow, z for the waist) because PyBullet has no rotor inertia. Without it
         # K_R T_s / lambda_min(H) ~ 4 at the paper's K_R1 = 60, T_s = 9 ms and the sampled
-        # velocity loop diverges (spec 000.5).
+        # velocity loop diverges (docs/papers.md AN4).
         inertias=((1.7, 1.7, 3.3), (0.3, 3.0, 3.0), (0.15, 1.5, 1.5)),
         damping=(5.0, 5.0, 2.0),
         torque_limit=(150.0, 200.0, 100.0),
         tip=tip,
-        notes="CRS A465 joints 1-3, placeholder values (papers spec 000.5)",
+        notes="CRS A465 joints 1-3, placeholder values (docs/papers.md A11)",
     )
 
 
 def spatial_a255_spec(tip: str = "sphere") -> ChainSpec:
-    """CRS A255 joints 1-3 (placeholder, spec 000.5)."""
+    """CRS A255 joints 1-3 (placeholder, docs/papers.md A11)."""
     return _anthropomorphic_spec(
         "a255_spatial" + ("_pad" if tip == "pad" else ""),
         d1=0.254,
@@ -202,7 +202,7 @@ def spatial_a255_spec(tip: str = "sphere") -> ChainSpec:
         damping=(2.0, 2.0, 1.0),
         torque_limit=(60.0, 80.0, 40.0),
         tip=tip,
-        notes="CRS A255 joints 1-3, placeholder values (papers spec 000.5)",
+        notes="CRS A255 joints 1-3, placeholder values (docs/papers.md A11)",
     )
 
 
@@ -223,7 +223,7 @@ def haptic_master_spec() -> ChainSpec:
 
 
 def drillbot_spec() -> ChainSpec:
-    """DRILL-BOT Cartesian PPP robot, z vertical (placeholders of papers spec 002.1).
+    """DRILL-BOT Cartesian PPP robot, z vertical (placeholders of docs/papers.md A15).
 
     Effective axis masses diag(20, 8, 3) kg: each axis carries the ones mounted on it, so the
     carriages weigh 12 (x), 5 (y) and 3 (z) kg. Viscous friction diag(20, 15, 10) N s/m.
@@ -258,7 +258,7 @@ def drillbot_spec() -> ChainSpec:
         name="drillbot",
         links=links,
         gravity=(0.0, 0.0, -G0),
-        notes="DRILL-BOT PPP robot, placeholder values (papers spec 002.1)",
+        notes="DRILL-BOT PPP robot, placeholder values (docs/papers.md A15)",
         extra={
             "torque_limit": (f_max, f_max, f_max),
             "coulomb": (5.0, 4.0, 3.0),
@@ -382,10 +382,10 @@ class ArmModel:
 
 
 class PlanarA465Model(ArmModel):
-    """The thesis's planar A465 in closed form (thesis App. B, spec section 1).
+    """The thesis's planar A465 in closed form (thesis App. B, docs/papers.md T1-T7).
 
     Parameters p1..p14 [B.40-B.53] with the corrections p2 = m2 lc2^2 + m3(l2^2 + lc3^2) + J2 + J3
-    and p5 = m3 l1 lc3, and the Christoffel C of spec 1.2 (the printed C fails Property 2.2).
+    and p5 = m3 l1 lc3, and the Christoffel C (docs/papers.md T1: the printed C fails Property 2.2).
     ``motors=True`` lumps the DC-motor terms of Table B.3 into p1'-p3', p9'-p11' [B.36-B.39].
     """
 
@@ -406,10 +406,10 @@ class PlanarA465Model(ArmModel):
         p = np.array(
             [
                 m1 * c1**2 + m2 * (l1**2 + c2**2) + m3 * (l1**2 + l2**2 + c3**2) + J1 + J2 + J3,
-                m2 * c2**2 + m3 * (l2**2 + c3**2) + J2 + J3,  # p2 [CORR] l2^2
+                m2 * c2**2 + m3 * (l2**2 + c3**2) + J2 + J3,  # p2 [CORR] l2^2 (docs/papers.md T3)
                 m3 * c3**2 + J3,
                 m2 * l1 * c2 + m3 * l1 * l2,
-                m3 * l1 * c3,  # p5 [CORR] lc3
+                m3 * l1 * c3,  # p5 [CORR] lc3 (docs/papers.md T2)
                 m3 * l2 * c3,
                 m2 * c2**2 + m3 * (l2**2 + c3**2) + J2 + J3,
                 m3 * c3**2 + J3,
@@ -449,7 +449,7 @@ class PlanarA465Model(ArmModel):
         return np.array([x[0], x[1], self.base_xyz[2]])
 
     def jacobian(self, q):
-        """Analytic Jacobian of (x, y, phi) (spec 1.1); det J = a1 a2 sin q2."""
+        """Analytic Jacobian of (x, y, phi) (docs/papers.md TN1); det J = a1 a2 sin q2."""
         a1, a2, a3 = self.a.tolist()
         q1, q2, q3 = _floats3(q)
         q12 = q1 + q2
@@ -520,7 +520,7 @@ class PlanarA465Model(ArmModel):
         return np.array([[h11, h12, h13], [h12, h22, h23], [h13, h23, p[2]]])
 
     def coriolis_matrix(self, q, dq):
-        """Christoffel C of spec 1.2 [CORR of B.25-B.33]."""
+        """Christoffel C, the [CORR] of (B.25)-(B.33) (docs/papers.md T1)."""
         p = self.p.tolist()
         _, q2, q3 = _floats3(q)
         s2, s3, s23 = math.sin(q2), math.sin(q3), math.sin(q2 + q3)
@@ -737,7 +737,7 @@ class AnthropomorphicModel(ArmModel):
 
 
 class CartesianModel(ArmModel):
-    """DRILL-BOT: constant diagonal M, C = 0, g = (0, 0, m_z g0), J = I (spec 002.1)."""
+    """DRILL-BOT: constant diagonal M, C = 0, g = (0, 0, m_z g0), J = I (docs/papers.md A15)."""
 
     def __init__(self, spec: ChainSpec | None = None, base_xyz=(0, 0, 0)):
         super().__init__(spec or drillbot_spec(), task="position", base_xyz=base_xyz)
@@ -769,7 +769,7 @@ class CartesianModel(ArmModel):
         return np.array([0.0, 0.0, self.M[2, 2] * G0])
 
     def friction(self, dq):
-        """Viscous plus smoothed Coulomb friction f(dq) (spec 002.1 placeholders)."""
+        """Viscous plus smoothed Coulomb friction f(dq) (docs/papers.md A15 placeholders)."""
         dq = np.asarray(dq, float)
         return self.D @ dq + self.coulomb * np.tanh(dq / self.coulomb_velocity)
 

@@ -7,8 +7,9 @@ controller's geometry and the simulator's body (:mod:`contactgym.sim.surfaces`).
 
 Parametrisations J_phi_x^T = W_x^T(x) theta_S (thesis 3.14):
 - plane (3.18-3.22): theta_S = n (unit normal), W_x = I;
-- circle (5.12-5.14, [CORR] W_x^T = [[x, -1], [y, 0]]): theta_S = (1/R, h/R), centre at y = k
-  known (the thesis has k = 0); ``theta``/``regressor`` take the general centre via the known k;
+- circle (5.12-5.14, with the [CORR] W_x^T = [[x, -1], [y, 0]] of docs/papers.md T10):
+  theta_S = (1/R, h/R), centre at y = k known (the thesis has k = 0); ``theta``/``regressor``
+  take the general centre via the known k;
 - sphere (3.23-3.29): theta_S = (1/R, h/R, i/R, k/R), W_x = [[x, y, z], -I].
 """
 
@@ -106,7 +107,7 @@ class Circle:
         return np.array([1.0 / self.radius, self.center[0] / self.radius])
 
     def regressor(self, x):
-        """W_x = [[x, y - k], [-1, 0]] so that W_x^T theta = (x - h, y - k)/R ([CORR] 5.14)."""
+        """W_x = [[x, y - k], [-1, 0]], so W_x^T theta = (x - h, y - k)/R (docs/papers.md T10)."""
         x = np.asarray(x, float)
         return np.array([[x[0], x[1] - self.center[1]], [-1.0, 0.0]])
 

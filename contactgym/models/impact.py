@@ -1,6 +1,7 @@
 """Exact solution of paper 003's linear 1-DOF impact model (numpy/scipy only).
 
-The plant is a mass on a line hitting a unilateral spring-damper wall (spec 003.1):
+The plant is a mass on a line hitting a unilateral spring-damper wall (paper 003 (9)-(10),
+docs/papers.md AN8):
 
     m x'' + b x' + k x = u - F_c,     F_c = K_e (x - x_e) + B_e x'   in contact, else 0,
 
@@ -240,7 +241,7 @@ def coefficient_of_restitution(v, in_contact) -> float:
 
 
 def impact_metrics(t, force, in_contact, ff: float, band_pct: float = 5.0) -> dict:
-    """The issue's metrics from a force history: peak_force_N, overshoot_pct (over ff),
+    """The impact metrics from a force history: peak_force_N, overshoot_pct (over ff),
     settling_time_ms (to stay within +-band_pct % of ff; inf if never), contact_losses,
     contact_duration_ms (of the first impact)."""
     force = np.asarray(force, float)

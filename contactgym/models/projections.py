@@ -24,7 +24,7 @@ def projections(J_phi):
 
 
 def pseudo_inverse_dot(J_phi, J_phi_dot):
-    """Directional derivative of J_phi^+ given that of J_phi (spec 000.2, analytic form):
+    """Directional derivative of J_phi^+ given that of J_phi (docs/papers.md AN2, analytic form):
     d(J^+) = dJ^T S - J^T S (dJ J^T + J dJ^T) S, with S = (J J^T)^-1."""
     J = np.atleast_2d(np.asarray(J_phi, float))
     dJ = np.atleast_2d(np.asarray(J_phi_dot, float))

@@ -52,7 +52,7 @@ def sine_force(t, mean: float, amplitude: float, omega: float, t_end: float | No
 
 
 def cooperative_force(t):
-    """Desired squeeze force of paper 000 (spec 000.3, interval 4 corrected): (f_d, df_d/dt)."""
+    """Desired squeeze force of paper 000 (docs/papers.md A8 corrects interval 4): f_d, df_d/dt."""
     if t < 10.0:
         return 0.0, 0.0
     if t < 20.0:

@@ -121,7 +121,7 @@ def format_row(case, metrics_list) -> str:
     sw = np.array([m["switches"] for m in metrics_list])
     rec = case.get("reconstruction")
     ref = (
-        f" | spec recon {rec['peak_force_N']:.0f} N / {_fmt(rec['settling_time_ms'])} ms"
+        f" | our recon {rec['peak_force_N']:.0f} N / {_fmt(rec['settling_time_ms'])} ms"
         if rec
         else ""
     )
@@ -135,7 +135,7 @@ def summary_table(runs) -> str:
     """Markdown table: one row per case (means over seeds; settling as the median)."""
     lines = [
         "| scenario | baseline | peak (N) | overshoot (%) | settling (ms) | losses | switches |"
-        " spec recon peak / settling |",
+        " our recon (docs/papers.md AN12) peak / settling |",
         "|---|---|---|---|---|---|---|---|",
     ]
     seen = []
