@@ -58,7 +58,7 @@ def test_psi_is_odd_increasing_unit_slope_and_bounded(j):
 
 def test_psi_series_and_near_identity_in_si_units():
     x = 1e-2
-    assert psi(x, 1) == pytest.approx(x + x**3 / 6, rel=1e-8)  # spec 002.2 series
+    assert psi(x, 1) == pytest.approx(x + x**3 / 6, rel=1e-8)  # docs/papers.md AN7 series
     assert psi(x, 2) == pytest.approx(x - x**3 / 3, rel=1e-8)
     assert psi(0.1, 1) == pytest.approx(0.10016, abs=1e-5)  # within 0.4 % of the identity
 

@@ -1,5 +1,5 @@
 """CooperativeGrasp-v0 (paper 000): env contract, physics oracles, the controller identities of
-spec 000.2 and short closed-loop runs of the controller-observer."""
+docs/papers.md AN1-AN2 and short closed-loop runs of the controller-observer."""
 
 from __future__ import annotations
 
@@ -141,7 +141,7 @@ def test_closed_form_arm_matches_the_chain_model_and_pybullet(i):
 
 
 def test_sampled_data_conditions_hold_for_the_placeholder_arms():
-    """spec 000.5: 0 < m_eff (xi_bar B + xi) < 2 and K_R T_s / lambda_min(H) <~ 1 on the path."""
+    """docs/papers.md AN4 on the path: 0 < m_eff (xi_bar B + xi) < 2, K_R T_s/lambda_min(H) <~ 1."""
     env = CooperativeGraspEnv()
     env.reset(seed=0)
     sch = env.schedule
@@ -157,7 +157,7 @@ def test_sampled_data_conditions_hold_for_the_placeholder_arms():
     env.close()
 
 
-# ------------------------------------------------------------------- spec 000.2 identities
+# ------------------------------------------------------- docs/papers.md AN1-AN2 identities
 @pytest.mark.parametrize("i", [0, 1])
 def test_projection_identities_and_analytic_derivatives(i):
     model = arm = _models()[i]

@@ -54,7 +54,7 @@ def test_exact_model_matches_closed_form_damped_oscillator():
     f = K * x + B * v
     inside = np.cumprod(f > 0).astype(bool)  # the first contact phase
     np.testing.assert_allclose(r["force"][inside], f[inside], rtol=1e-9, atol=1e-9)
-    # the notes' values (spec/pybullet_notes.md): 315.45 N, 9.925 ms, COR 0.99505
+    # the oracle of docs/papers.md PB2: 315.45 N, 9.925 ms, COR 0.99505
     m_ = impact_metrics(t, r["force"], r["in_contact"], 100.0)
     assert m_["peak_force_N"] == pytest.approx(315.45, abs=0.01)
     assert m_["contact_duration_ms"] == pytest.approx(9.925, abs=0.002)

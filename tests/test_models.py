@@ -1,5 +1,5 @@
 """Oracle tests: each closed-form model against PyBullet for the shipped URDF, and the thesis's
-printed values (spec section 1)."""
+printed values (thesis App. B, docs/papers.md T1-T3)."""
 
 import numpy as np
 import pytest
@@ -108,7 +108,7 @@ def test_planar_closed_form_matches_table_model(rng):
 
 
 def test_thesis_oracles():
-    """Spec 1.1-1.3 printed values (corrected parameters)."""
+    """Thesis App. B values with the corrected parameters (docs/papers.md T1-T3, T7, TN1)."""
     m = PlanarA465Model()
     np.testing.assert_allclose(
         m.mass_matrix(np.zeros(3)),

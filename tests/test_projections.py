@@ -1,5 +1,5 @@
 """The orthogonalization principle: the thesis's worked examples 2.3.1 and 2.3.2 (with the
-spec's corrected constants b = 0.25 and k = 0.3) and the projection identities."""
+corrected constants b = 0.25 and k = 0.3 of docs/papers.md T8, T9) and the projection identities."""
 
 import numpy as np
 import pytest
