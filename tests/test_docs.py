@@ -41,7 +41,7 @@ CITATION = re.compile(
 #: A label's definition in docs/papers.md: a list item starting with the bold label.
 DEFINITION = re.compile(r"^- \*\*(" + _LABEL + r")\b", re.MULTILINE)
 #: Every label family and its size; the labels of a family run from 1 without gaps.
-FAMILIES = {"C": 6, "T": 28, "TN": 9, "A": 27, "AN": 13, "PB": 3}
+FAMILIES = {"C": 6, "T": 28, "TN": 10, "A": 27, "AN": 13, "PB": 3}
 
 
 def _files():
