@@ -1,6 +1,7 @@
 """contactgym: Gymnasium environments for contact-rich manipulation in PyBullet.
 
-``import contactgym`` registers every env id (``gymnasium.make("contactgym/<Name>-v0")``);
+``import contactgym`` registers every env id (``gymnasium.make("contactgym/<Name>-v0")``) with
+its ``max_episode_steps`` (see :mod:`contactgym.registration`);
 ``gymnasium.register_envs(contactgym)`` works too. Baselines: :func:`list_baselines` and
 :func:`make_baseline`.
 """
@@ -10,13 +11,18 @@ from __future__ import annotations
 import gymnasium
 from gymnasium.envs.registration import register, registry
 
-from .registration import ENTRY_POINTS
+from .registration import ENTRY_POINTS, MAX_EPISODE_STEPS, WRAPPER
 
 __version__ = "0.1.0"
 
 for _env_id, _entry in ENTRY_POINTS.items():
     if _env_id not in registry:
-        register(id=_env_id, entry_point=_entry)
+        register(
+            id=_env_id,
+            entry_point=_entry,
+            max_episode_steps=MAX_EPISODE_STEPS[_env_id],
+            additional_wrappers=(WRAPPER,),
+        )
 
 
 def env_ids() -> list[str]:

@@ -1,6 +1,20 @@
-"""Env ids and their entry points; one line per env, added as each env lands."""
+"""Env ids, their entry points and episode lengths, and the wrapper ``gymnasium.make`` adds.
+
+Every id is registered with ``max_episode_steps``: the longest episode its default constructor
+arguments allow, over every reset option (the envs end their episodes themselves at that
+length, so the registry's ``TimeLimit`` never cuts a default episode). Constructor arguments
+can make episodes longer (``duration``, ``time_scale``, a shorter control period through
+``physics``): such an episode raises ``ValueError`` at ``reset`` rather than being cut by the
+registry's limit; ``gymnasium.make(id, ..., max_episode_steps=N)`` with N at least the episode's
+length, or ``max_episode_steps=-1`` (no ``TimeLimit``), runs it. A ``TimeLimit`` the caller asks
+for (``gymnasium.make(id, max_episode_steps=N)``) cuts episodes as asked, and the cut step's
+``info`` carries the episode's metrics all the same.
+"""
 
 from __future__ import annotations
+
+import gymnasium as gym
+from gymnasium.envs.registration import WrapperSpec
 
 NAMESPACE = "contactgym"
 
@@ -15,3 +29,59 @@ ENTRY_POINTS: dict[str, str] = {
     "contactgym/ArmImpact-v0": f"{_ENVS}.impact:ArmImpactEnv",
     "contactgym/CartesianRegulation-v0": f"{_ENVS}.cartesian_regulation:CartesianRegulationEnv",
 }
+
+#: env id -> registered max_episode_steps (control steps; a test checks them against the envs)
+MAX_EPISODE_STEPS: dict[str, int] = {
+    "contactgym/CooperativeGrasp-v0": 8889,  # the full 80 s schedule at 9 ms
+    "contactgym/SurfaceTracking-v0": 4667,  # scenario "circle", 14 s at 3 ms (plane80: 4000)
+    "contactgym/Teleoperation-v0": 15000,  # 15 s at 1 ms
+    "contactgym/Impact-v0": 30000,  # 0.3 s at 10 us
+    "contactgym/ArmImpact-v0": 30000,  # 0.3 s at 10 us
+    "contactgym/CartesianRegulation-v0": 5000,  # 5 s at 1 ms
+}
+
+
+class TimeLimitMetrics(gym.Wrapper, gym.utils.RecordConstructorArgs):
+    """What ``gymnasium.make`` wraps every contactgym env in, outside its ``TimeLimit``.
+
+    At a step where the ``TimeLimit`` truncates an episode the env did not end itself, ``info``
+    gets the env's ``episode_metrics`` (and ``episode_params``) of the episode so far, as at the
+    env's own end. At ``reset`` an episode longer than the registered ``max_episode_steps``, with
+    that registered limit in place, raises ``ValueError`` naming the ``max_episode_steps`` that
+    runs it whole.
+    """
+
+    def __init__(self, env: gym.Env):
+        gym.utils.RecordConstructorArgs.__init__(self)
+        gym.Wrapper.__init__(self, env)
+
+    def reset(self, *, seed=None, options=None):
+        obs, info = self.env.reset(seed=seed, options=options)
+        self._check_length()
+        return obs, info
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        if (terminated or truncated) and "episode_metrics" not in info:
+            info.update(self.env.unwrapped.episode_end_info())
+        return obs, reward, terminated, truncated, info
+
+    def _check_length(self) -> None:
+        spec = self.env.spec
+        limit = spec.max_episode_steps if spec is not None else None
+        if limit is None or limit != MAX_EPISODE_STEPS.get(spec.id):
+            return  # no TimeLimit, or one the caller chose
+        length = self.env.unwrapped.episode_length()
+        if length is not None and length > limit:
+            raise ValueError(
+                f"this {spec.id} episode lasts {length} control steps, more than the registered "
+                f"max_episode_steps={limit} (the longest episode of the default arguments): "
+                f"make it with gymnasium.make({spec.id!r}, ..., max_episode_steps={length}), "
+                "or max_episode_steps=-1 for no TimeLimit"
+            )
+
+
+#: the WrapperSpec ``gymnasium.make`` applies after its TimeLimit
+WRAPPER = WrapperSpec(
+    name="TimeLimitMetrics", entry_point=f"{__name__}:TimeLimitMetrics", kwargs={}
+)

@@ -6,8 +6,10 @@ class owns the :class:`~contactgym.sim.World`, validates actions, detects instab
 the shared ``info`` keys and the end-of-episode ``info["episode_metrics"]``.
 
 Shared ``info`` keys: ``time`` (s), ``in_contact`` (bool), ``contact_force`` (N, normal force of
-the main contact), ``is_success`` (bool), ``unstable`` (bool); at the last step
-``episode_metrics`` (dict of floats/ints/bools, keys per env).
+the main contact), ``is_success`` (bool), ``unstable`` (bool); at the last step, whether the env
+ended the episode or a ``TimeLimit`` of ``gymnasium.make`` cut it, ``episode_metrics`` (dict of
+floats/ints/bools, keys per env) and, for tasks with per-episode environment parameters,
+``episode_params``.
 """
 
 from __future__ import annotations
@@ -119,6 +121,40 @@ class ContactEnv(gym.Env):
     def _episode_metrics(self, unstable: bool) -> dict:
         return {"unstable": bool(unstable), "success": (not unstable) and self._is_success()}
 
+    def _environment_params(self) -> dict:
+        """The environment parameters this episode runs with (drawn or set at reset), reported
+        apart from the metrics; empty where the task has none."""
+        return {}
+
+    def episode_length(self) -> int | None:
+        """Control steps after which the env itself ends the current episode (its truncation;
+        it may terminate earlier), or None where it has no horizon. Call after ``reset``: the
+        length may depend on the reset options."""
+        return None
+
+    def _steps_to(self, t_end: float) -> int:
+        """Control steps until the world clock (physics steps x dt) reaches ``t_end`` within the
+        1e-9 s tolerance of the envs' own time limits."""
+        s = self.world.settings if self.world is not None else self.settings
+        k, dt, end = s.steps_per_control, s.dt, t_end - 1e-9
+        n = max(1, math.ceil(end / (k * dt)))
+        while n > 1 and (n - 1) * k * dt >= end:
+            n -= 1
+        while n * k * dt < end:
+            n += 1
+        return n
+
+    def episode_end_info(self, unstable: bool = False) -> dict:
+        """The ``info`` entries of an episode's last step: ``episode_metrics`` of the episode so
+        far and, where the task has them, ``episode_params``. ``step`` adds them when the env
+        ends the episode; the wrapper of every registered id adds them when gymnasium's
+        ``TimeLimit`` cuts it (see ``contactgym.registration``)."""
+        info = {"episode_metrics": self._episode_metrics(unstable)}
+        params = self._environment_params()
+        if params:
+            info["episode_params"] = params
+        return info
+
     def _after_step(self, obs: dict) -> None:
         """Per-step logging for the episode metrics."""
 
@@ -229,7 +265,7 @@ class ContactEnv(gym.Env):
             "unstable": bool(unstable),
         }
         if terminated or truncated:
-            info["episode_metrics"] = self._episode_metrics(unstable)
+            info.update(self.episode_end_info(unstable))
         if self.render_mode == "human":
             self._pace()
         return obs, reward, terminated, truncated, info

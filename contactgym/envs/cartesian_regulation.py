@@ -46,10 +46,14 @@ x, y in [-0.3, 0.3], z in [-0.35, 0.25] m. Unknown keys or points outside it rai
 Truncation at ``duration`` (default 5 s). Termination only when the simulation becomes unstable
 (non-finite state; ``info["unstable"] = True``). ``info["is_success"]``: tip error below
 ``success_tolerance`` (default 0.1 mm). At the last step ``info["episode_metrics"]`` holds
-``l2_index_mm`` (paper 002 eq. 44 over the episode), ``final_err_mm``,
-``peak_actuator_force_N``, ``saturated_fraction`` (fraction of steps with an axis at the
-actuator limit), ``convergence_time_s`` (time after which the error stays below the success
-tolerance), ``unstable`` and ``success`` (final error below the tolerance).
+``l2_index_mm`` (paper 002 eq. 44 over the episode), ``final_err_mm``, ``peak_actuator_force_N``,
+``saturated_fraction`` (fraction of steps with an axis at the actuator limit),
+``convergence_time_s`` (time after which the error stays below the success tolerance), ``unstable``
+and ``success`` (final error below the tolerance). Registered with ``max_episode_steps=5000`` (5 s
+at 1 ms); a longer ``duration`` or a shorter control period needs ``gymnasium.make(...,
+max_episode_steps=N)`` with N the episode's length (or -1: no TimeLimit), else ``reset`` raises
+``ValueError``; a ``TimeLimit`` cut (``gymnasium.make(..., max_episode_steps=n)``) gets
+``info["episode_metrics"]`` of the episode so far.
 
 ## Arguments
 ``gymnasium.make("contactgym/CartesianRegulation-v0", duration=5.0, velocity="filtered",
@@ -325,6 +329,9 @@ class CartesianRegulationEnv(ContactEnv):
 
     def _task_done(self) -> tuple[bool, bool]:
         return False, self.world.time >= self._time_limit
+
+    def episode_length(self) -> int:
+        return self._steps_to(self.duration)
 
     def _is_success(self) -> bool:
         s, p = self._setpoint, self._true_position

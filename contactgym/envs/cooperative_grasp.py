@@ -59,15 +59,19 @@ faces at the circle start, touching them) plus a seeded uniform offset of the st
 The box rests on a table (full) or in the fixture (circle).
 
 ## Episode End
-Truncated when the schedule ends (success if the box was never dropped); terminated when the box
-is dropped (``info["dropped"] = True``: the box centre is more than 3 cm away from the midpoint of
-the pads while grasped, or fell off the table), or when the physics is unstable
-(``info["unstable"]``). ``info["episode_metrics"]``: ``cart_err_rms_mm``, ``cart_err_max_mm``
-(both arms, constrained phase), ``cart_err_rms_circle_mm``, ``force_err_rms_N``/``force_err_max_N``
-(worst arm, during the circle; per arm with suffix ``_1``/``_2``), ``observer_err_max_deg`` /
-``observer_err_rms_deg`` (|q - q^| over the circle, reported by the controller; NaN for a policy
-that reports none), ``velocity_err_rms`` (rad/s), ``joint_err_max_deg``, ``dropped``,
-``unstable``, ``success``, ``completed``.
+Truncated when the schedule ends (success if the box was never dropped); terminated when the box is
+dropped (``info["dropped"] = True``: the box centre is more than 3 cm away from the midpoint of the
+pads while grasped, or fell off the table), or when the physics is unstable (``info["unstable"]``).
+``info["episode_metrics"]``: ``cart_err_rms_mm``, ``cart_err_max_mm`` (both arms, constrained
+phase), ``cart_err_rms_circle_mm``, ``force_err_rms_N``/``force_err_max_N`` (worst arm, during the
+circle; per arm with suffix ``_1``/``_2``), ``observer_err_max_deg`` / ``observer_err_rms_deg`` (|q
+- q^| over the circle, reported by the controller; NaN for a policy that reports none),
+``velocity_err_rms`` (rad/s), ``joint_err_max_deg``, ``dropped``, ``unstable``, ``success``,
+``completed``. Registered with ``max_episode_steps=8889`` (the full 80 s schedule at 9 ms);
+``time_scale`` > 1 or a shorter control period needs ``gymnasium.make(..., max_episode_steps=N)``
+with N the episode's length (or -1: no TimeLimit), else ``reset`` raises ``ValueError``; a
+``TimeLimit`` cut (``gymnasium.make(..., max_episode_steps=n)``) gets ``info["episode_metrics"]`` of
+the episode so far.
 
 ## Arguments
 ``gymnasium.make("contactgym/CooperativeGrasp-v0", schedule="full", time_scale=1.0,
@@ -555,6 +559,9 @@ class CooperativeGraspEnv(ContactEnv):
         # dropping the box ends the task; the end of the schedule is a time limit
         ended = self.world.time >= self.schedule.duration - 1e-9
         return bool(self._dropped), bool(ended and not self._dropped)
+
+    def episode_length(self) -> int:
+        return self._steps_to(self.schedule.duration)
 
     def step(self, action):
         obs, reward, terminated, truncated, info = super().step(action)

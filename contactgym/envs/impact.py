@@ -214,6 +214,9 @@ class _ImpactEnv(ContactEnv):
     def _task_done(self):
         return False, self._steps >= self.n_steps
 
+    def episode_length(self) -> int:
+        return self.n_steps
+
     def _contact_info(self):
         return self._in_contact, self._fn
 
@@ -273,9 +276,12 @@ class _ImpactEnv(ContactEnv):
         m.update(self._exact_check(log, m))
         m["unstable"] = bool(unstable)
         m["success"] = bool(not unstable and np.isfinite(m["settling_time_ms"]))
-        for k in ("K_e", "B_e", "v0"):
+        for k in ("K_e", "B_e", "v0"):  # copies of episode_params kept in the evaluation's records
             m[k] = p[k]
         return m
+
+    def _environment_params(self) -> dict:
+        return dict(self.params)
 
     def _exact_check(self, log, m) -> dict:
         """Errors against the exact linear model [10] when the impedance was constant."""
@@ -335,7 +341,14 @@ class ImpactEnv(_ImpactEnv):
 
     ## Episode End
     Truncated after ``duration`` (default 0.3 s); terminated with ``info["unstable"]`` if the
-    state is not finite or the penetration exceeds 5 cm.
+    state is not finite or the penetration exceeds 5 cm. Registered with
+    ``max_episode_steps=30000`` (0.3 s at 10 us; ArmImpact-v0 the same); a longer ``duration``
+    or a shorter control period needs ``gymnasium.make(..., max_episode_steps=N)`` with N the
+    episode's length (or -1: no TimeLimit), else ``reset`` raises ``ValueError``; a
+    ``TimeLimit`` cut (``gymnasium.make(..., max_episode_steps=n)``) gets
+    ``info["episode_metrics"]`` of the episode so far. The last step's ``info`` also carries
+    ``episode_params``: the episode's ``K_e``, ``B_e``, ``v0``, ``x_e``, ``ff`` (drawn or set at
+    reset; ``episode_metrics`` repeats ``K_e``, ``B_e``, ``v0`` for the evaluation's records).
 
     ## Arguments
     ``physics`` (dict of PhysicsSettings fields; default dt = 2e-6 s, 5 physics steps per
@@ -674,7 +687,8 @@ def evaluation_cases(quick: bool = False) -> list[dict]:
     (M_min = 0.01 at 5 us x 1) with short horizons and few seeds. Every case that sets the
     physics gives both ``dt`` and ``steps_per_control`` (the control period is their product).
     ``paper`` holds the paper's qualitative claims; ``reconstruction`` the spec's exact-model
-    values (not from the paper).
+    values (not from the paper). ``env_kwargs`` go to ``gymnasium.make``: the full M_max = 1000
+    case (100,000 steps) sets its ``max_episode_steps`` there.
     """
     imp, arm = "contactgym/Impact-v0", "contactgym/ArmImpact-v0"
     # the control period is dt * steps_per_control: every case that sets the physics states both
@@ -721,12 +735,15 @@ def evaluation_cases(quick: bool = False) -> list[dict]:
         bl = "switching_Mmin_10p0" if m == "10" else f"switching_Mmin10_Mmax_{m}"
         # u ~ -F at M_max = 1000: the sampled loop needs a short period (quick: 50 us anyway)
         phys = short if m == "1000" and not quick else None
+        env_kwargs = kw(0.2 if m == "1000" else 0.3, phys, long=True)
+        if phys is not None:  # 0.2 s at 2 us: longer than the registered 30,000 steps
+            env_kwargs["max_episode_steps"] = 100_000  # gymnasium.make's TimeLimit
         cases.append(
             _case(
                 f"fig6: M_max={m}",
                 bl,
                 imp,
-                kw(0.2 if m == "1000" else 0.3, phys, long=True),
+                env_kwargs,
                 s1,
                 {"peak_force_N": "falls as M_max grows", "settling_time_ms": "slow at M_max=1000"},
             )

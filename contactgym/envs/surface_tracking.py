@@ -69,8 +69,11 @@ then restarts at 0).
 
 ## Episode End
 Truncated at the scenario's duration. Terminated when the tip leaves the surface by more than
-``max_separation`` (5 cm, phi > 0.05) or on instability (non-finite state or penetration
-> 1 cm, ``info["unstable"]``).
+``max_separation`` (5 cm, phi > 0.05) or on instability (non-finite state or penetration > 1 cm,
+``info["unstable"]``). Registered with ``max_episode_steps=4667``, the longest scenario (``circle``:
+14 s at 3 ms; ``plane80`` 4000, ``plane60`` 3000, ``random`` and ``surface`` 3334), so the
+registry's TimeLimit never cuts an episode; a ``TimeLimit`` cut (``gymnasium.make(...,
+max_episode_steps=n)``) gets ``info["episode_metrics"]`` of the episode so far.
 
 ## Metrics (``info["episode_metrics"]`` at the last step)
 ``pos_err_max_mm`` / ``pos_err_final_mm``: max distance of the tip from the desired point on the
@@ -586,6 +589,11 @@ class SurfaceTrackingEnv(ContactEnv):
         if self._last[5] > self.max_separation:
             return True, False
         return False, self.world.time >= self.task.duration - 1e-9
+
+    def episode_length(self) -> int:
+        if self.task is None:
+            raise RuntimeError("call reset() first: the episode length depends on the scenario")
+        return self._steps_to(self.task.duration)
 
     def _contact_info(self):
         return bool(self._reading.in_contact), float(self._reading.normal_force)

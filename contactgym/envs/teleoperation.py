@@ -66,8 +66,12 @@ randomness except the packet drops.
 
 ## Episode End
 Truncated at ``duration`` (15 s: t_f = 10 s, run 15 s, spec 7.14). Terminated with
-``info["unstable"]`` if the state is not finite or the tip penetrates the sphere > 1 cm. A
-contact loss does not end the episode (it is counted).
+``info["unstable"]`` if the state is not finite or the tip penetrates the sphere > 1 cm. A contact
+loss does not end the episode (it is counted). Registered with ``max_episode_steps=15000`` (15 s at
+1 ms); a longer ``duration`` or a shorter control period needs ``gymnasium.make(...,
+max_episode_steps=N)`` with N the episode's length (or -1: no TimeLimit), else ``reset`` raises
+``ValueError``; a ``TimeLimit`` cut (``gymnasium.make(..., max_episode_steps=n)``) gets
+``info["episode_metrics"]`` of the episode so far.
 
 ## Arguments
 ``operator`` ("human"|"agent"), ``delay_ms`` (>= 0, multiple of 1 ms), ``packet_loss``
@@ -528,6 +532,9 @@ class TeleoperationEnv(ContactEnv):
 
     def _task_done(self):
         return False, self.world.time >= self.duration - 1e-9
+
+    def episode_length(self) -> int:
+        return self._steps_to(self.duration)
 
     def _contact_info(self):
         return self._reading.in_contact, self._reading.normal_force
