@@ -1,12 +1,21 @@
 """The training and evaluation scripts end to end, with runs a few hundred steps long."""
 
 import json
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
-from stable_baselines3 import DQN, PPO, SAC
 
-from baselines import evaluate, train
+pytest.importorskip("stable_baselines3")
+from stable_baselines3 import DQN, PPO, SAC  # noqa: E402
+
+from baselines import evaluate, train  # noqa: E402
+
+REPO = Path(__file__).resolve().parents[1]
 
 TINY = '"policy_kwargs": "dict(net_arch=[16])"'
 
@@ -89,7 +98,94 @@ def test_short_training_run_saves_reloads_and_scores(tmp_path, algo, cls, args):
     episodes = sum(len(f.read_text().splitlines()) - 2 for f in out.glob("monitor*.csv"))
     assert (out / "training_curve.png").exists() == (episodes > 0)
     assert model.observation_space is not None and model.action_space is not None
-    assert list((out / "checkpoints").glob("*.zip"))
+    checkpoints = sorted((out / "checkpoints").glob("*.zip"))
+    assert checkpoints
+    # every checkpoint and the final model come with the VecNormalize statistics they need
+    normalized = train.load_hyperparams(algo, result["env"], {}).get("normalize") or (
+        '"normalize": true' in " ".join(args)
+    )
+    stats = sorted((out / "checkpoints").glob("*_vecnormalize_*_steps.pkl"))
+    assert [re.findall(r"_(\d+)_steps", f.name) for f in stats] == (
+        [re.findall(r"_(\d+)_steps", f.name) for f in checkpoints] if normalized else []
+    )
+    assert (out / "vecnormalize.pkl").exists() == bool(normalized)
+    # environment parameters (Impact's wall) are reported apart, not as metrics
+    assert len(result["episode_params"]) == 1
+    if result["env"] == "contactgym/Impact-v0":
+        assert set(result["episode_params"][0]) == {"K_e", "B_e", "v0", "x_e", "ff"}
+        for metrics in (result["agent"], *result["analytic"].values()):
+            assert "peak_force_N" in metrics and not {"K_e", "B_e", "v0"} & set(metrics)
+
+
+def test_run_from_a_dict_matches_the_command(tmp_path):
+    config = {
+        "env": "contactgym/CartesianRegulation-v0",
+        "algo": "ppo",
+        "env_kwargs": {"duration": 0.05},
+        "hyperparams": {"n_steps": 64, "batch_size": 32, "n_epochs": 1},
+        "timesteps": 64,
+        "eval_episodes": 1,
+        "progress": "none",
+        "out": str(tmp_path / "dict"),
+    }
+    result = train.run(config)
+    # the record as written (eval.json spells non-finite numbers as strings)
+    assert evaluate.jsonable(result) == json.loads((tmp_path / "dict" / "eval.json").read_text())
+    assert result["timesteps"] == 64 and result["analytic"]["pd"]
+    argv = ["--env", config["env"], "--algo", "ppo", "--timesteps", "64", "--eval-episodes", "1"]
+    argv += ["--env-kwargs", '{"duration": 0.05}', "--no-progress", "--out", str(tmp_path / "cli")]
+    argv += ["--hyperparams", json.dumps(config["hyperparams"])]
+    assert train.main(argv) == 0
+    twin = json.loads((tmp_path / "cli" / "eval.json").read_text())
+    assert twin["agent"] == evaluate.jsonable(result["agent"])
+    assert twin["analytic"] == evaluate.jsonable(result["analytic"])
+
+
+@pytest.mark.parametrize(
+    "config, message",
+    [
+        ({"algo": "ppo"}, "config needs \\['env'\\]"),
+        ({"env": "contactgym/Nope-v0", "algo": "ppo"}, "unknown env"),
+        ({"env": "contactgym/Impact-v0", "algo": "a2c"}, "unknown algo"),
+        (
+            {"env": "contactgym/Impact-v0", "algo": "dqn", "steps": 5},
+            "unknown options \\['steps'\\]",
+        ),
+        ({"env": "contactgym/Impact-v0", "algo": "dqn", "env_kwargs": "[1]"}, "JSON dict"),
+        ({"env": "contactgym/Impact-v0", "algo": "dqn", "timesteps": 0}, "--timesteps"),
+        ({"env": "contactgym/Impact-v0", "algo": "dqn", "progress": "loud"}, "progress"),
+    ],
+)
+def test_run_config_errors_are_precise(config, message):
+    with pytest.raises(ValueError, match=message):
+        train.config_args(config)
+
+
+def test_training_outside_a_terminal_prints_progress_of_both_phases(tmp_path):
+    """stdout piped (a log): plain progress lines for training and for the final evaluation."""
+    cmd = [sys.executable, "-m", "baselines.train", "--env", "contactgym/Impact-v0"]
+    cmd += ["--wrapper", "impedance", "--algo", "dqn", "--timesteps", "300", "--seed", "1"]
+    cmd += ["--env-kwargs", '{"duration": 0.002}', "--eval-episodes", "1", "--out", "run"]
+    cmd += ["--hyperparams", '{"learning_starts": 50, ' + TINY + "}"]
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    proc = subprocess.run(
+        cmd, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=120, check=True
+    )
+    out = proc.stdout
+    train_lines = re.findall(
+        r"^\[train\] (\d+)/300 steps \((\d+)%\), elapsed .*, ETA .*$", out, re.M
+    )
+    assert len(train_lines) >= 5 and train_lines[-1] == ("300", "100")
+    assert re.search(r"^\[train\] .*episode reward -?[\d.]+ \(mean of last \d+\)$", out, re.M)
+    eval_lines = re.findall(r"^\[evaluate\] ([\d.]+)/3 episodes \((\d+)%\), elapsed", out, re.M)
+    assert len(eval_lines) >= 5 and eval_lines[-1] == ("3", "100")
+    for who in ("agent", "fixed", "mass_switching"):
+        assert re.search(rf"^\[evaluate\] .*, {who}, seed 10000$", out, re.M)
+    # the comparison table lists metrics, not the wall's parameters
+    table = out[out.index("metric ") :]
+    assert "peak_force_N" in table and not re.search(r"^(K_e|B_e|v0) ", table, re.M)
+    assert (tmp_path / "run" / "eval.json").exists()
+    assert "Warning" not in proc.stderr
 
 
 def test_hyperparameter_files_follow_rl_zoo_format():

@@ -132,6 +132,11 @@ class ContactEnv(gym.Env):
         length may depend on the reset options."""
         return None
 
+    @property
+    def episode_step(self) -> int:
+        """Control steps taken since the last ``reset``."""
+        return self._steps
+
     def _steps_to(self, t_end: float) -> int:
         """Control steps until the world clock (physics steps x dt) reaches ``t_end`` within the
         1e-9 s tolerance of the envs' own time limits."""
