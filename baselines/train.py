@@ -346,9 +346,7 @@ def plot_curve(out: Path) -> str | None:
 
 # ------------------------------------------------------------------------------------ options
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
-        prog="python -m baselines.train", description=__doc__.split("\n\n")[0]
-    )
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--env", required=True)
     p.add_argument(
         "--wrapper",

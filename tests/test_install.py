@@ -1,4 +1,5 @@
-"""A non-editable install (pip install . into a fresh venv) finds its URDF assets when run from
+"""A non-editable install (pip install . into a fresh venv) finds its URDF assets, and its
+scripts (``python -m baselines.*``, the console scripts) their hyperparameter files, when run from
 another directory."""
 
 import os
@@ -41,6 +42,14 @@ def test_non_editable_install_finds_assets(tmp_path):
     )
     Path(purelib.stdout.strip(), "outer.pth").write_text(sysconfig.get_paths()["purelib"] + "\n")
     clean_env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    # Python < 3.12 seeds a venv with an old setuptools that shadows this one's (the build needs
+    # setuptools >= 77 for the SPDX license string)
+    subprocess.run(
+        [str(py), "-m", "pip", "uninstall", "-q", "-y", "setuptools"],
+        check=True,
+        env=clean_env,
+        capture_output=True,
+    )
     subprocess.run(
         [str(py), "-m", "pip", "install", "-q", "--no-deps", "--no-build-isolation", str(REPO)],
         check=True,
@@ -59,3 +68,32 @@ def test_non_editable_install_finds_assets(tmp_path):
     )
     assert "OK" in out.stdout and "site-packages" in out.stdout
     assert sys.executable  # the test venv itself is untouched
+
+    # the scripts' packages and console scripts, run from another directory
+    def run(*cmd):
+        return subprocess.run(
+            [str(c) for c in cmd],
+            check=True,
+            env=clean_env,
+            cwd=tmp_path,
+            capture_output=True,
+            text=True,
+            timeout=120,
+        ).stdout
+
+    bin_dir = env_dir / "bin"
+    assert "--full" in run(py, "-m", "baselines.evaluate", "--help")
+    assert "--full" in run(bin_dir / "contactgym-evaluate", "--help")
+    assert "--algo" in run(bin_dir / "contactgym-train", "--help")
+    assert "--steps" in run(bin_dir / "contactgym-bench", "--help")
+    found = run(py, "-c", HYPERPARAMS_SCRIPT, str(env_dir))
+    assert found.strip() == "contactgym.wrappers.ImpedanceSwitch"
+
+
+HYPERPARAMS_SCRIPT = """
+import sys
+import baselines.train as train
+assert train.__file__.startswith(sys.argv[1]), train.__file__
+assert sorted(p.name for p in train.HYPERPARAMS.glob("*.yml")) == ["dqn.yml", "ppo.yml", "sac.yml"]
+print(train.load_hyperparams("dqn", "contactgym/Impact-v0")["env_wrapper"])
+"""
