@@ -80,6 +80,28 @@ def load_hyperparams(algo: str, env_id: str, overrides: dict | None = None) -> d
     return params
 
 
+#: the wrappers an ``env_wrapper`` entry may name, and their --wrapper names
+WRAPPERS = {
+    "contactgym.wrappers.GainSchedule": "gains",
+    "contactgym.wrappers.ImpedanceSwitch": "impedance",
+}
+
+
+def file_wrapper(entry) -> tuple[str, dict]:
+    """(--wrapper name, keyword arguments) of a hyperparameter entry's ``env_wrapper`` in
+    rl-zoo3's forms: a class path, ``{path: {kwargs}}``, or a list of one of these."""
+    if entry is None:
+        return "none", {}
+    if isinstance(entry, list):
+        if len(entry) != 1:
+            raise ValueError(f"env_wrapper: baselines.train applies one wrapper, got {entry!r}")
+        entry = entry[0]
+    path, kwargs = next(iter(entry.items())) if isinstance(entry, dict) else (entry, {})
+    if path not in WRAPPERS:
+        raise ValueError(f"env_wrapper {path!r} is not one of {sorted(WRAPPERS)}")
+    return WRAPPERS[path], dict(kwargs or {})
+
+
 def wrap(env, wrapper: str, baseline: str | None, wrapper_kwargs: dict | None = None):
     kwargs = dict(wrapper_kwargs or {})
     if wrapper == "none":
@@ -254,7 +276,7 @@ def summarise(runs: list[dict], exclude=()) -> dict:
     return out
 
 
-def _evaluate(args, wrapper, baseline, model, obs_filter, seeds, mode) -> dict:
+def _evaluate(args, wrapper, baseline, wrapper_kwargs, model, obs_filter, seeds) -> dict:
     """The agent and the analytic baselines on the same seeds and options, with progress."""
     if args.compare is not None:
         compare = list(args.compare)
@@ -263,7 +285,7 @@ def _evaluate(args, wrapper, baseline, model, obs_filter, seeds, mode) -> dict:
     else:
         compare = [baseline or contactgym.list_baselines(args.env)[0]]
     total = len(seeds) * (1 + len(compare))
-    progress = Progress("evaluate", total, "episodes", mode, fractional=True)
+    progress = Progress("evaluate", total, "episodes", args.progress, fractional=True)
     state = {"done": 0, "now": ""}  # episodes done, the episode running
 
     def note():
@@ -276,7 +298,7 @@ def _evaluate(args, wrapper, baseline, model, obs_filter, seeds, mode) -> dict:
         env = gym.make(args.env, **args.env_kwargs)
         if args.reset_options:
             env = FixedResetOptions(env, args.reset_options)
-        return wrap(env, wrapper, baseline, args.wrapper_kwargs) if wrapped else env
+        return wrap(env, wrapper, baseline, wrapper_kwargs) if wrapped else env
 
     def act(obs):
         return model.predict(obs_filter(obs), deterministic=True)[0]
@@ -472,11 +494,11 @@ def run(config) -> dict:
     timesteps = args.timesteps or int(params.get("n_timesteps", 10_000))
     policy = params.get("policy", "MultiInputPolicy")
     n_envs = int(params.get("n_envs", 1))
-    wrapper = args.wrapper or {
-        "contactgym.wrappers.ImpedanceSwitch": "impedance",
-        "contactgym.wrappers.GainSchedule": "gains",
-    }.get(params.get("env_wrapper"), "none")
-    baseline = args.baseline or params.get("baseline")
+    wrapper, wrapper_kwargs = file_wrapper(params.get("env_wrapper"))
+    if args.wrapper not in (None, wrapper):  # another wrapper than the file's: not its kwargs
+        wrapper, wrapper_kwargs = args.wrapper, {}
+    wrapper_kwargs.update(args.wrapper_kwargs)
+    baseline = args.baseline or wrapper_kwargs.pop("baseline", None) or params.get("baseline")
     algo_kwargs = {k: v for k, v in params.items() if k not in ZOO_KEYS + ("baseline",)}
     fns = [
         make_env_fn(
@@ -486,7 +508,7 @@ def run(config) -> dict:
             args.reset_options,
             args.env_kwargs,
             str(out / f"monitor{i}"),
-            args.wrapper_kwargs,
+            wrapper_kwargs,
         )
         for i in range(n_envs)
     ]
@@ -542,12 +564,12 @@ def run(config) -> dict:
     # final evaluation: the agent and the analytic baselines on the same seeds and options
     seeds = [10_000 + i for i in range(args.eval_episodes)]
     scores = (
-        _evaluate(args, wrapper, baseline, model, obs_filter, seeds, args.progress)
+        _evaluate(args, wrapper, baseline, wrapper_kwargs, model, obs_filter, seeds)
         if seeds
         else {"agent": {}, "agent_episodes": [], "analytic": {}, "episode_params": []}
     )
     result = {
-        "wrapper_kwargs": args.wrapper_kwargs,
+        "wrapper_kwargs": wrapper_kwargs,
         "env": args.env,
         "algo": args.algo,
         "wrapper": wrapper,

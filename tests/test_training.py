@@ -1,5 +1,6 @@
 """The training and evaluation scripts end to end, with runs a few hundred steps long."""
 
+import inspect
 import json
 import os
 import re
@@ -9,10 +10,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 
 pytest.importorskip("stable_baselines3")
 from stable_baselines3 import DQN, PPO, SAC  # noqa: E402
 
+import contactgym  # noqa: E402
 from baselines import evaluate, train  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
@@ -189,10 +192,44 @@ def test_training_outside_a_terminal_prints_progress_of_both_phases(tmp_path):
 
 
 def test_hyperparameter_files_follow_rl_zoo_format():
-    for algo in train.ALGOS:
+    """Every entry holds rl-zoo3's keys and the algorithm's keyword arguments only (rl-zoo3
+    passes the rest to the algorithm), and an env_wrapper in a form both tools read."""
+    for algo, cls in zip(train.ALGOS, (PPO, SAC, DQN), strict=True):
         params = train.load_hyperparams(algo, "contactgym/does-not-exist-v0")
         assert params["policy"] == "MultiInputPolicy" and params["n_timesteps"] > 0
         assert isinstance(params["policy_kwargs"], dict)
+        table = yaml.safe_load((train.HYPERPARAMS / f"{algo}.yml").read_text())
+        accepted = set(inspect.signature(cls).parameters) | set(train.ZOO_KEYS)
+        for env_id, entry in table.items():
+            assert env_id == "default" or env_id in contactgym.env_ids()
+            assert set(entry) <= accepted, (algo, env_id, set(entry) - accepted)
+            wrapper, kwargs = train.file_wrapper(entry.get("env_wrapper"))
+            assert wrapper in ("none", "gains", "impedance")
+            if wrapper == "gains":
+                assert kwargs["baseline"] in contactgym.list_baselines(env_id)
+            if isinstance(entry.get("normalize"), str):
+                assert set(train.parse_dict_call(entry["normalize"])) <= {"norm_obs", "norm_reward"}
+
+
+@pytest.mark.parametrize(
+    "entry, expected",
+    [
+        (None, ("none", {})),
+        ("contactgym.wrappers.ImpedanceSwitch", ("impedance", {})),
+        (
+            [{"contactgym.wrappers.GainSchedule": {"baseline": "pid_local"}}],
+            ("gains", {"baseline": "pid_local"}),
+        ),
+    ],
+)
+def test_env_wrapper_entries_in_rl_zoo_forms(entry, expected):
+    assert train.file_wrapper(entry) == expected
+
+
+@pytest.mark.parametrize("entry", ["gymnasium.wrappers.TimeLimit", ["a.B", "c.D"]])
+def test_env_wrapper_entries_we_cannot_apply_are_refused(entry):
+    with pytest.raises(ValueError, match="env_wrapper"):
+        train.file_wrapper(entry)
 
 
 def test_evaluate_quick_writes_results_matching_the_schema(tmp_path):

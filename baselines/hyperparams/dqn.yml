@@ -21,7 +21,7 @@ contactgym/Impact-v0:
   n_timesteps: 100000
   n_envs: 1
   env_wrapper: contactgym.wrappers.ImpedanceSwitch
-  normalize: true
+  normalize: "dict(norm_obs=True, norm_reward=False)"
   learning_starts: 5000
   buffer_size: 100000
   batch_size: 128

@@ -15,9 +15,10 @@ contactgym/SurfaceTracking-v0:
   policy: MultiInputPolicy
   n_timesteps: 90000
   n_envs: 1
-  env_wrapper: contactgym.wrappers.GainSchedule
-  baseline: pid_local
-  normalize: true
+  env_wrapper:
+    - contactgym.wrappers.GainSchedule:
+        baseline: pid_local
+  normalize: "dict(norm_obs=True, norm_reward=False)"
   n_steps: 2000
   batch_size: 250
   n_epochs: 5
