@@ -1,18 +1,23 @@
 """The simulation layer: the only code in contactgym that imports pybullet."""
 
+from .bullet import SimulatorError
 from .robot import Robot
 from .sensing import ContactReading, ContactSensor, ForceNoise, WristSensor
 from .surfaces import ContactParameters, build_surface
-from .world import PhysicsSettings, World
+from .world import DisplayError, PhysicsSettings, World, display_problem, require_display
 
 __all__ = [
     "ContactParameters",
     "ContactReading",
     "ContactSensor",
+    "DisplayError",
     "ForceNoise",
     "PhysicsSettings",
     "Robot",
+    "SimulatorError",
     "World",
     "WristSensor",
     "build_surface",
+    "display_problem",
+    "require_display",
 ]

@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import numpy as np
-import pybullet
 
 from ..models.urdf import urdf_path
+from .bullet import pybullet
 from .world import World
 
 

@@ -5,7 +5,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import pybullet
+
+from .bullet import pybullet
 
 
 @dataclass

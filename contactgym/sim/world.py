@@ -2,11 +2,16 @@
 
 from __future__ import annotations
 
+import ctypes
+import functools
+import math
+import os
+import sys
 from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
-import pybullet
-from pybullet_utils.bullet_client import BulletClient
+
+from .bullet import Client, pybullet
 
 
 @dataclass(frozen=True)
@@ -58,19 +63,69 @@ class PhysicsSettings:
             raise ValueError("solver_iterations must be >= 1")
 
 
+class DisplayError(RuntimeError):
+    """``render_mode="human"`` (the PyBullet GUI) where no display can be opened."""
+
+
+def display_problem() -> str | None:
+    """Why the PyBullet GUI cannot open a window here, or None when it can.
+
+    On Linux the GUI is an X11 window: without a reachable X server pybullet's C code prints
+    "cannot connect to X server" and ends the whole process (exit status 1, or a hang at exit
+    once other threads run, e.g. after ``import torch``), so the server is probed first with
+    ``XOpenDisplay``. macOS and Windows open native windows.
+    """
+    if not sys.platform.startswith("linux"):
+        return None
+    return _x11_problem(os.environ.get("DISPLAY", ""))
+
+
+@functools.lru_cache(maxsize=8)
+def _x11_problem(display: str) -> str | None:
+    if not display:
+        return "DISPLAY is not set (no X server)"
+    try:
+        x11 = ctypes.CDLL("libX11.so.6")
+    except OSError:
+        return "libX11.so.6, which the GUI loads, is not installed"
+    x11.XOpenDisplay.restype = ctypes.c_void_p
+    x11.XOpenDisplay.argtypes = [ctypes.c_char_p]
+    x11.XCloseDisplay.argtypes = [ctypes.c_void_p]
+    handle = x11.XOpenDisplay(display.encode())
+    if not handle:
+        return f"the X server at DISPLAY={display!r} cannot be reached"
+    x11.XCloseDisplay(handle)
+    return None
+
+
+def require_display() -> None:
+    """Raise :class:`DisplayError` (before any connection) where the GUI cannot open."""
+    problem = display_problem()
+    if problem is not None:
+        raise DisplayError(
+            f"render_mode='human' opens the PyBullet GUI, which needs a display, but {problem}. "
+            "Headless, use render_mode='rgb_array' (one frame per render() call) or "
+            "'rgb_array_list' (frames at the video rate, for RecordVideo), or run under a "
+            "virtual display: xvfb-run -a python ..."
+        )
+
+
 class World:
     """One PyBullet client (never the global one), its clock and its bodies.
 
-    ``gui=True`` opens the debug visualiser (render_mode "human"); otherwise DIRECT mode.
-    Callbacks registered with :meth:`add_pre_step` run before every ``stepSimulation`` (the robots
-    re-send their torques there).
+    ``gui=True`` opens the debug visualiser (render_mode "human"; :class:`DisplayError` where no
+    display can be opened); otherwise DIRECT mode. Callbacks registered with
+    :meth:`add_pre_step` run before every ``stepSimulation`` (the robots re-send their torques
+    there).
     """
 
     def __init__(self, settings: PhysicsSettings, gui: bool = False):
         settings.validate()
         self.settings = settings
         self.gui = gui
-        self.client = BulletClient(connection_mode=pybullet.GUI if gui else pybullet.DIRECT)
+        if gui:
+            require_display()
+        self.client = Client(pybullet.GUI if gui else pybullet.DIRECT)
         #: the client id, for hot-path calls that bypass BulletClient's per-call wrapping
         self.cid = self.client._client
         self._pre_step = []
@@ -104,6 +159,20 @@ class World:
         c.setPhysicsEngineParameter(**params)
         if self.gui:
             c.configureDebugVisualizer(pybullet.COV_ENABLE_GUI, 0)
+            # a left drag would pull bodies around (a spring force the env does not see)
+            c.configureDebugVisualizer(pybullet.COV_ENABLE_MOUSE_PICKING, 0)
+
+    def set_gui_camera(self, eye, target) -> None:
+        """Point the GUI's camera from ``eye`` at ``target`` (world frame, z up)."""
+        if not self.gui:
+            return
+        d = np.asarray(eye, float) - np.asarray(target, float)
+        dist = float(np.linalg.norm(d))
+        # pybullet's camera sits at target + dist (sin y cos p, -cos y cos p, -sin p)
+        pitch = -math.degrees(math.asin(max(-1.0, min(1.0, d[2] / dist))))
+        yaw = math.degrees(math.atan2(d[0], -d[1]))
+        pitch = max(-89.9, min(89.9, pitch))  # straight down leaves the yaw undefined
+        self.client.resetDebugVisualizerCamera(dist, yaw, pitch, [float(v) for v in target])
 
     def reset(self) -> None:
         """Remove every body and restart the clock (bodies are then re-loaded by the env)."""
@@ -174,6 +243,11 @@ class World:
     @property
     def closed(self) -> bool:
         return self._closed
+
+    @property
+    def connected(self) -> bool:
+        """False once closed, or once the GUI window was closed by the person at it."""
+        return not self._closed and bool(pybullet.isConnected(physicsClientId=self.cid))
 
     def __del__(self):
         try:
