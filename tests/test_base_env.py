@@ -21,7 +21,7 @@ def test_rgb_array_render():
     env.reset(seed=0)
     img = env.render()
     assert img.shape == (240, 320, 3) and img.dtype == np.uint8 and img.std() > 0
-    assert env.metadata["render_fps"] == 500
+    assert env.metadata["render_fps"] == 30  # the video rate, not the control rate (500 Hz)
     env.close()
 
 

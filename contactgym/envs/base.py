@@ -14,13 +14,14 @@ from __future__ import annotations
 
 import math
 import time as _time
+import warnings
 from importlib import import_module
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from ..sim import PhysicsSettings, World
+from ..sim import PhysicsSettings, World, display_problem, require_display
 
 
 def _resolve(path: str):
@@ -38,14 +39,36 @@ class ContactEnv(gym.Env):
         max_abs_observation: any observation entry above this (or outside the finite bounds of
             its Box) also counts as a blow-up.
         reset_option_keys: the option keys ``reset`` accepts (others raise ``ValueError``).
+        playback_speed: simulated seconds per second of video and of the GUI's wall clock (1 is
+            real time; Impact-v0's 0.02 plays its 0.3 s in 15 s). See "Rendering" below.
+        camera, render_size: the view and size (width, height) of the rgb_array frames; the GUI
+            starts at the same view.
+
+    Rendering: ``render_mode``
+        - ``"rgb_array"``: ``render()`` returns the current frame (TinyRenderer, headless).
+        - ``"rgb_array_list"``: the env captures a frame at every ``playback_speed /
+          render_fps`` seconds of simulated time (after ``reset`` and the steps that reach a
+          frame instant); ``render()`` returns the frames since the last call (often none).
+          This is the mode for ``gymnasium.wrappers.RecordVideo``: the clip plays at
+          ``render_fps`` with ``playback_speed`` simulated seconds per second, whatever the
+          control rate (RecordVideo keeps the last frame of each call, so a control period
+          longer than the frame spacing would drop frames; no env's default is). Under
+          ``"rgb_array"`` RecordVideo records a frame per step. Creating an env in this mode
+          silences RecordVideo's warning about an empty frame list.
+        - ``"human"``: the PyBullet GUI, paced at ``playback_speed``;
+          :class:`~contactgym.sim.DisplayError` where no display can be opened. On such a machine
+          ``metadata["render_modes"]`` omits "human", so gymnasium's ``check_env`` checks the
+          two rgb modes only.
+        No rendering work enters ``step`` when ``render_mode`` is None.
     """
 
-    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 50}
+    metadata = {"render_modes": ["human", "rgb_array", "rgb_array_list"], "render_fps": 30}
     physics = PhysicsSettings()
     baselines: dict = {}
     max_penetration = 0.01
     max_abs_observation = 1e6
     reset_option_keys: frozenset = frozenset()
+    playback_speed = 1.0
     render_size = (320, 240)
     #: camera for rgb_array: eye, target and up vector in the world frame
     camera = {"eye": (1.2, -1.2, 1.0), "target": (0.3, 0.0, 0.3), "up": (0.0, 0.0, 1.0)}
@@ -60,6 +83,17 @@ class ContactEnv(gym.Env):
             raise ValueError(
                 f"render_mode must be one of {self.metadata['render_modes']} or "
                 f"None, got {render_mode!r}"
+            )
+        if render_mode == "human":
+            require_display()  # a clear error now, not a dead process at the first reset
+        if render_mode == "rgb_array_list":
+            # RecordVideo warns whenever render() returns no frame, as if the caller had taken
+            # it; between frame instants that is this mode's design, so that one message is
+            # silenced (its text and the wrapper's module only)
+            warnings.filterwarnings(
+                "ignore",
+                message=".*Trying to capture render frame",
+                module=r"gymnasium\.wrappers\.rendering",
             )
         self.render_mode = render_mode
         settings = self.physics
@@ -78,11 +112,17 @@ class ContactEnv(gym.Env):
         settings.validate()
         self.settings = settings
         self.metadata = dict(self.metadata)
-        self.metadata["render_fps"] = max(1, int(round(1.0 / settings.control_dt)))
+        if "human" in self.metadata["render_modes"] and display_problem() is not None:
+            self.metadata["render_modes"] = [
+                m for m in self.metadata["render_modes"] if m != "human"
+            ]
         self.world: World | None = None
         self._steps = 0
         self._last_obs = None
-        self._last_render_wall = None
+        self._frames = []  # rgb_array_list: frames captured since the last render() call
+        self._frame_count = 0  # frame instants reached this episode
+        self._wall_start = None  # human: wall-clock time of simulated time 0
+        self._camera_world = None  # the world whose GUI camera was set
         self._obs_bounds = None  # flattened observation bounds, built on first use
         self._action_bounds = None
         self._obs_slices = None  # (key, slice) of each Dict entry in a packed buffer
@@ -165,6 +205,8 @@ class ContactEnv(gym.Env):
             "is_success": False,
             "unstable": False,
         }
+        if self.render_mode is not None:
+            self._start_playback()
         return obs, info
 
     def _validate_action(self, action) -> np.ndarray:
@@ -230,8 +272,8 @@ class ContactEnv(gym.Env):
         }
         if terminated or truncated:
             info["episode_metrics"] = self._episode_metrics(unstable)
-        if self.render_mode == "human":
-            self._pace()
+        if self.render_mode is not None:
+            self._playback()
         return obs, reward, terminated, truncated, info
 
     def _sane(self, obs) -> bool:
@@ -310,19 +352,58 @@ class ContactEnv(gym.Env):
         return bool(np.all(np.isfinite(obs)))
 
     # ----------------------------------------------------------------- render
-    def _pace(self) -> None:
+    def _start_playback(self) -> None:
+        """At reset (render_mode set): restart the playback clock and take the first frame."""
+        if not (math.isfinite(self.playback_speed) and self.playback_speed > 0):
+            raise ValueError(f"playback_speed must be positive, got {self.playback_speed!r}")
+        self._frames = []
+        self._frame_count = 0
+        self._wall_start = None
+        if self.render_mode == "human" and self._camera_world is not self.world:
+            self.world.set_gui_camera(self.camera["eye"], self.camera["target"])
+            self._camera_world = self.world
+        self._playback()
+
+    def _playback(self) -> None:
+        """After reset and every step (render_mode set): pace the GUI, or capture the frames of
+        the frame instants reached (one frame per ``playback_speed / render_fps`` s of simulated
+        time; the first step at or past an instant shows it)."""
+        t = self.world.time
+        if self.render_mode == "human":
+            self._pace(t)
+        elif self.render_mode == "rgb_array_list":
+            spacing = self.playback_speed / self.metadata["render_fps"]
+            due = int(t / spacing + 1e-6) + 1 - self._frame_count  # instants 0, spacing, ...
+            if due > 0:
+                self._frames += [self._render_frame()] * due
+                self._frame_count += due
+
+    def _pace(self, t: float) -> None:
+        """Hold the GUI to ``playback_speed`` simulated seconds per wall-clock second; more than
+        0.25 s behind (a slow step, a paused window), restart the clock instead of rushing."""
         now = _time.perf_counter()
-        if self._last_render_wall is not None:
-            wait = self.settings.control_dt - (now - self._last_render_wall)
-            if wait > 0:
-                _time.sleep(wait)
-        self._last_render_wall = _time.perf_counter()
+        target = t / self.playback_speed
+        if self._wall_start is None or now - self._wall_start - target > 0.25:
+            self._wall_start = now - target
+            return
+        wait = self._wall_start + target - now
+        if wait > 0:
+            _time.sleep(wait)
 
     def render(self):
-        if self.render_mode != "rgb_array":
+        """The frame(s) of ``render_mode`` (see the class docstring): an (H, W, 3) uint8 array
+        for "rgb_array", the list of frames since the last call for "rgb_array_list", None for
+        "human" (the GUI draws itself) and when no render mode was set."""
+        if self.render_mode is None or self.render_mode == "human":
             return None
         if self.world is None:
             raise RuntimeError("call reset() before render()")
+        if self.render_mode == "rgb_array":
+            return self._render_frame()
+        frames, self._frames = self._frames, []
+        return frames
+
+    def _render_frame(self) -> np.ndarray:
         c = self.world.client
         w, h = self.render_size
         view = c.computeViewMatrix(

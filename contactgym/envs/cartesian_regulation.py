@@ -71,6 +71,11 @@ with the force over the period's physics steps (a zero-order hold, like the actu
 re-evaluating it every physics step would cost a joint-state query per step). No contact:
 the robot moves in free space (the joint limits at +-0.5 m are never reached from the workspace).
 
+## Rendering
+The three carriages and the tool (``camera``). ``playback_speed = 0.5``: slow motion x2, in the
+GUI and in videos (``render_mode="rgb_array_list"``, 30 fps): a frame every 16.7 ms of
+simulated time, about every 17th control step (1 ms); the 5 s episode plays in 10 s.
+
 ## Version History
 * v0: initial version. Plant moved (same id) from 1 ms x 1 to 0.2 ms x 5 physics steps under the
   unchanged 1 ms control period, Coulomb friction held over the period (issue 8 throughput);
@@ -115,7 +120,8 @@ class CartesianRegulationEnv(ContactEnv):
         "pascal_peak_tuned": f"{_PD}:make_pascal_peak_tuned",
     }
     reset_option_keys = frozenset({"start", "setpoint", "step"})
-    camera = {"eye": (0.55, -0.55, 0.25), "target": (0.0, 0.0, -0.05), "up": (0.0, 0.0, 1.0)}
+    camera = {"eye": (0.45, -0.45, 0.2), "target": (0.0, 0.0, -0.05), "up": (0.0, 0.0, 1.0)}
+    playback_speed = 0.5
 
     def __init__(
         self,

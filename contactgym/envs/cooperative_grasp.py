@@ -90,6 +90,11 @@ sensor is the contact force between pad and box averaged over the 9 physics step
 period (an ideal anti-aliasing filter; ``force`` is its normal component), plus Gaussian noise
 (std ``force_noise``).
 
+## Rendering
+Both arms, the box and its table from the front (``camera``). ``playback_speed = 2.0``: twice
+real time, in the GUI and in videos (``render_mode="rgb_array_list"``, 30 fps): a frame every
+67 ms of simulated time, about every 7th control step (9 ms); the 80 s schedule plays in 40 s.
+
 ## Version History
 * v0: first version.
 """
@@ -231,6 +236,7 @@ class CooperativeGraspEnv(ContactEnv):
     reset_option_keys = frozenset({"box_mass", "friction", "start_noise"})
     max_penetration = 0.01
     camera = {"eye": (0.78, -1.4, 0.9), "target": (0.78, 0.0, 0.45), "up": (0.0, 0.0, 1.0)}
+    playback_speed = 2.0
 
     def __init__(
         self,

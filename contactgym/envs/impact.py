@@ -40,6 +40,7 @@ class _ImpactEnv(ContactEnv):
 
     max_penetration = 0.05
     reset_option_keys = OPTION_KEYS
+    playback_speed = 0.02  # slow motion x50: 0.3 s of impact in a 15 s clip
     baselines = {name: f"contactgym.controllers.impedance:make_{name}" for name in VARIANTS}
     band_pct = 5.0
 
@@ -386,6 +387,12 @@ class ImpactEnv(_ImpactEnv):
     impedance loop needs a period well below sqrt(M_min/K_e) (32 us at 1 kg, 3 us at 0.01 kg):
     the M_min = 0.01 kg case of Fig. 5 runs at a 2 us period in ``evaluation_cases``.
 
+    ## Rendering
+    The slider, its tip and the wall from the side (``camera``). ``playback_speed = 0.02``:
+    slow motion x50, in the GUI and in videos (``render_mode="rgb_array_list"``, 30 fps): a frame
+    every 0.67 ms of simulated time, every 67th control step (10 us); the 0.3 s episode plays in
+    15 s (451 frames; rendered frame by frame it would be 30,000).
+
     ## Version History
     * v0: initial version (physics step 1e-5 s x 1 per period until the throughput pass of
       issue 8 made it 2e-6 s x 5; the control period stayed 10 us).
@@ -514,6 +521,12 @@ class ArmImpactEnv(_ImpactEnv):
     damping ratio 0.00263 (exact 0.00232); at 1e-5 s x 1 (v0 before the finer grid): +0.029 %,
     +0.001 %, 0.00242; at 5e-5 s x 1: +0.15 %, +0.25 %, 0.0037.
 
+    ## Rendering
+    The planar arm and the surface from above (``camera``). ``playback_speed = 0.02``: slow
+    motion x50, in the GUI and in videos (``render_mode="rgb_array_list"``, 30 fps): a frame
+    every 0.67 ms of simulated time, every 67th control step (10 us); the 0.3 s episode plays in
+    15 s.
+
     ## Version History
     * v0: initial version (physics step 1e-5 s x 1 per period until the throughput pass of
       issue 8 made it 2e-6 s x 5; the control period stayed 10 us).
@@ -525,7 +538,7 @@ class ArmImpactEnv(_ImpactEnv):
     normal_axis = 1
     start_xy = (0.45, 0.15)
     hold = {"M_d": 1.0, "B_d": 100.0, "K_d": 2500.0}
-    camera = {"eye": (0.4, 0.1, 1.4), "target": (0.4, 0.2, 0.0), "up": (0.0, 1.0, 0.0)}
+    camera = {"eye": (0.3, 0.12, 0.85), "target": (0.3, 0.2, 0.0), "up": (0.0, 1.0, 0.0)}
 
     def __init__(self, *args, torque_scale: float = 10.0, **kwargs):
         if not (np.isfinite(torque_scale) and torque_scale > 0):

@@ -105,6 +105,12 @@ one-sample force spikes of ~20 N while sliding. ``info["contact_force"]`` and th
 the summed normal force of ``getContactPoints`` (the force the tip feels, checked in the tests);
 the observed ``force`` is the total contact force (normal + friction) plus the sensor noise.
 
+## Rendering
+The arm and the surface seen from above, in the arm's plane (``camera``). ``playback_speed =
+1.0``: real time, in the GUI and in videos (``render_mode="rgb_array_list"``, 30 fps): a frame
+every 33 ms of simulated time, every 8th to 11th control step (3-4 ms); a 12 s scenario is a
+12 s clip.
+
 ## Version History
 - v0: initial release (the physics step went from 1 ms to 0.5 ms with the control periods
   unchanged; the thesis runs' maximum errors and overshoots moved by < 2 %).
@@ -415,6 +421,7 @@ class SurfaceTrackingEnv(ContactEnv):
     reset_option_keys = frozenset({"scenario", "surface"})
     max_penetration = 0.01
     camera = {"eye": (0.3, 0.3, 1.6), "target": (0.3, 0.3, 0.0), "up": (0.0, 1.0, 0.0)}
+    playback_speed = 1.0
 
     def __init__(
         self,

@@ -116,6 +116,12 @@ reduced ODE's up to the change of H_m within one period. In ``"agent"`` mode the
 the operator's torque plus (4.15) with the non-causal inertia term dropped (spec 7.19):
 C_m dq + D_m dq + g_m - J_phiv^T (k_pv dl_vs + k_Fiv dF_vs), held over the period.
 
+## Rendering
+Slave, sphere and the small master beside them (``camera``). ``playback_speed = 1.0``: real
+time, in the GUI (the pace ``python -m contactgym.teleop`` needs, where a person drives the
+master) and in videos (``render_mode="rgb_array_list"``, 30 fps): a frame every 33 ms of
+simulated time, every 33rd control step; the 15 s episode is a 15 s clip.
+
 ## Version History
 * v0: initial release. Retuned (same id) when the A465 table gained the reflected motor inertia:
   start at the slop depth, normal-only pre-load, k_ps = 4000, k_is = 3000, agent-mode master gains.
@@ -259,6 +265,7 @@ class TeleoperationEnv(ContactEnv):
     }
     reset_option_keys = frozenset({"delay_ms", "packet_loss", "surface", "start_gap"})
     camera = {"eye": (1.3, -0.9, 0.9), "target": (0.3, 0.3, 0.2), "up": (0.0, 0.0, 1.0)}
+    playback_speed = 1.0
 
     def __init__(
         self,
