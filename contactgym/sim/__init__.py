@@ -1,6 +1,7 @@
 """The simulation layer: the only code in contactgym that imports pybullet."""
 
 from .bullet import SimulatorError
+from .gui import DebugDraw, GuiInput, InputState
 from .robot import Robot
 from .sensing import ContactReading, ContactSensor, ForceNoise, WristSensor
 from .surfaces import ContactParameters, build_surface
@@ -10,8 +11,11 @@ __all__ = [
     "ContactParameters",
     "ContactReading",
     "ContactSensor",
+    "DebugDraw",
     "DisplayError",
     "ForceNoise",
+    "GuiInput",
+    "InputState",
     "PhysicsSettings",
     "Robot",
     "SimulatorError",
