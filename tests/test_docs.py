@@ -14,15 +14,8 @@ DOC = ROOT / "docs" / "papers.md"
 SCANNED = ("contactgym", "baselines", "benchmarks", "README.md")
 SUFFIXES = {".py", ".md", ".yml", ".yaml", ".toml", ".txt"}
 
-#: Files whose old references are still to be replaced (they are being edited elsewhere). The
-#: lead empties this set once the replacements are applied; the citation check covers them now.
-PENDING = {
-    "README.md",
-    "contactgym/envs/*.py",
-    "contactgym/sim/*.py",
-    "baselines/train.py",
-    "baselines/evaluate.py",
-}
+#: Files exempt from the reference check (none: every file cites the papers or docs/papers.md).
+PENDING: set[str] = set()
 
 #: References to documents users do not have. Case-sensitive on purpose: "spec" is also a
 #: variable name ("spec or drillbot_spec()", "self.spec"), which none of these match.

@@ -208,7 +208,7 @@ def test_force_reading_at_rest_does_not_drift():
 
 @pytest.mark.slow
 def test_full_80s_cooperative_schedule_completes_bounded():
-    """Issue 8's long run: the whole 80 s schedule with the observer baseline."""
+    """The long run: the whole 80 s schedule with the observer baseline."""
     env = gym.make("contactgym/CooperativeGrasp-v0")
     obs, _ = env.reset(seed=0)
     policy = contactgym.make_baseline(env, "observer")

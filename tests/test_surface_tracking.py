@@ -228,7 +228,7 @@ def _old_planar_jacobian_dot(a, q, dq):
 
 
 def test_fast_paths_are_bitwise_the_reference_code():
-    """The hot-path rewrites (issue 8) compute the same floats as the general code they replace."""
+    """The throughput pass's hot-path rewrites give the same floats as the general code."""
     rng = np.random.default_rng(7)
     m = PlanarA465Model()
     for t in np.concatenate([[-1.0, 0.0, 8.0, 9.5], rng.uniform(0.0, 8.0, 300)]):

@@ -1,12 +1,12 @@
 """CartesianRegulation-v0: set-point regulation of the DRILL-BOT Cartesian robot (paper 002).
 
 ## Description
-DRILL-BOT is a 3-DOF Cartesian (PPP) robot with z vertical (spec 002.1): three lead-screw
+DRILL-BOT is a 3-DOF Cartesian (PPP) robot with z vertical (docs/papers.md A15): three lead-screw
 carriages, x carrying y carrying z, the tool tip 5 cm below the z carriage. The task is to bring
 the tool tip from a start point at rest to a constant set-point ``x_d`` and hold it there, the
 regulation problem of paper 002 (x~ = x_d - x, eq. 20-34). The paper gives no masses, friction,
-gains, set-points or results (spec A14-A15); the robot uses the spec's placeholder table
-(:func:`contactgym.models.arms.drillbot_spec`) and the task the spec's protocol: 0.1 m steps per
+gains, set-points or results (docs/papers.md A14-A15); the robot uses our placeholder table
+(:func:`contactgym.models.arms.drillbot_spec`) and the task our protocol: 0.1 m steps per
 axis, 1 ms sampling, 5 s runs. The baselines are the Cartesian PD (27) and Pascal (34)
 controllers with gravity and friction compensation (:mod:`contactgym.controllers.cartesian`).
 
@@ -60,12 +60,12 @@ max_episode_steps=N)`` with N the episode's length (or -1: no TimeLimit), else `
 velocity_cutoff_hz=100.0, encoder_resolution=ENCODER_RESOLUTION, step=0.1,
 success_tolerance=1e-4, coulomb_scale=1.0, physics=None, render_mode=None)``.
 ``coulomb_scale`` scales the true Coulomb friction against the table (the controllers keep the
-nominal model: the spec's optional +-20 % mismatch, A18). ``encoder_resolution=None`` turns the
+nominal model: the +-20 % mismatch of docs/papers.md A18). ``encoder_resolution=None`` turns the
 quantisation off.
 
 ## Physics
-PyBullet, dt = 0.2 ms, five physics steps per control step (control period T_s = 1 ms, spec
-A14; the plant on a finer grid than the controller, thesis-spec section 0), 10 solver
+PyBullet, dt = 0.2 ms, five physics steps per control step (control period T_s = 1 ms,
+docs/papers.md A14; the plant on a finer grid than the controller, docs/papers.md C5), 10 solver
 iterations, gravity (0, 0, -9.81). The URDF is generated from the DRILL-BOT table: effective axis
 masses diag(20, 8, 3) kg (carriages 12, 5, 3 kg), viscous friction diag(20, 15, 10) N s/m as the
 URDF joint damping (applied by PyBullet as -D q' at every physics step). The smoothed Coulomb
@@ -82,7 +82,7 @@ simulated time, about every 17th control step (1 ms); the 5 s episode plays in 1
 
 ## Version History
 * v0: initial version. Plant moved (same id) from 1 ms x 1 to 0.2 ms x 5 physics steps under the
-  unchanged 1 ms control period, Coulomb friction held over the period (issue 8 throughput);
+  unchanged 1 ms control period, Coulomb friction held over the period (for throughput, README);
   figures re-measured.
 """
 
@@ -98,7 +98,7 @@ from ..models.arms import CartesianModel
 from ..sim import PhysicsSettings, Robot
 from .base import ContactEnv, torque_action_space, vector_box
 
-#: 1024000 encoder counts per revolution through a 5 mm lead (spec 002.1), m per count
+#: 1024000 encoder counts per revolution through a 5 mm lead (docs/papers.md A15), m per count
 ENCODER_RESOLUTION = 0.005 / 1024000
 #: carriage box |q_i| <= this (m)
 JOINT_RANGE = 0.3
@@ -418,10 +418,11 @@ LARGEST_STEP = {"start": [-0.05, -0.05, -0.1], "setpoint": [0.05, 0.05, 0.0]}
 
 
 def evaluation_cases(quick: bool = False) -> list[dict]:
-    """Paper 002's only claim, L2(Pascal) < L2(PD) (Fig. 6), under the spec's fair protocols (A16):
-    equal gains (equal linearisation, SI units) and equal peak actuator force for the largest step;
+    """Paper 002's only claim, L2(Pascal) < L2(PD) (Fig. 6), under the fair protocols of
+    docs/papers.md A16: equal gains (equal linearisation, SI units) and equal peak actuator force
+    for the largest step;
     plus both laws with equally tuned damping, 20 random starts per law, and the true Coulomb
-    friction +-20 % off the model the controllers compensate (spec A18)."""
+    friction +-20 % off the model the controllers compensate (docs/papers.md A18)."""
     claim = {"l2_index_mm": "L2(Pascal) < L2(PD)"}
     env_kwargs = {"duration": 2.0} if quick else {}
     cases = []
@@ -465,7 +466,7 @@ def evaluation_cases(quick: bool = False) -> list[dict]:
                     "env_kwargs": {**env_kwargs, "coulomb_scale": scale},
                     "reset_options": {},
                     "seeds": seeds[:1] if quick else seeds[:5],
-                    "paper": {"final_err_mm": "not studied in the paper (spec A18 option)"},
+                    "paper": {"final_err_mm": "not in the paper (docs/papers.md A18 option)"},
                 }
             )
     return cases

@@ -5,11 +5,12 @@ Paper 000 (Arteaga, Gudino-Lau & Maya-Ortiz 2007): a CRS A465 and a CRS A255 (jo
 spatial RRR) hold a box 0.31 m wide between their end-effector pads and carry it around a vertical
 circle while squeezing it with a prescribed normal force, without measuring joint velocities. Each
 arm is constrained to the plane of its face of the object: phi_1 = b_1 - x_1, phi_2 = x_2 - b_2
-(compression positive, spec A6), b_1 = 0.626 m, b_2 = 0.936 m, where x_i is the x coordinate of the
-pad's contact point. The box is a real PyBullet rigid body (mass, friction) held only by friction
-at the two pads: it can slip and fall, which ends the episode.
+(compression positive, docs/papers.md A6), b_1 = 0.626 m, b_2 = 0.936 m, where x_i is the x
+coordinate of the pad's contact point. The box is a real PyBullet rigid body (mass, friction)
+held only by friction at the two pads: it can slip and fall, which ends the episode.
 
-Schedule (spec 000.3 with the reconstructions A8-A10; ``schedule="full"``, times x ``time_scale``):
+Schedule (paper 000 section 3, docs/papers.md A8-A10; ``schedule="full"``, times x
+``time_scale``):
 
 | time (s) | motion | mode |
 |---|---|---|
@@ -88,7 +89,7 @@ Rigid contacts (Bullet defaults), physics dt = 1 ms, 9 substeps per control peri
 (rounded rubber fingertips, lateral friction 1, spinning friction 0.05, compliant contact
 K = 5e4 N/m, B = 1000 N s/m), box 0.31 x 0.08 x 0.08 m,
 0.3 kg, lateral friction ``friction`` (the pair's coefficient is the product, so ``friction``),
-spinning friction 0.05; table friction 0.5. Arms: the spec 000.5 placeholder parameters with the
+spinning friction 0.05; table friction 0.5. Arms: docs/papers.md A11's placeholders with the
 reflected motor inertia lumped into the link inertias (``contactgym.models.arms``). The force
 sensor is the contact force between pad and box averaged over the 9 physics steps of the control
 period (an ideal anti-aliasing filter; ``force`` is its normal component), plus Gaussian noise
@@ -119,10 +120,10 @@ B1, B2 = 0.626, 0.936  # constraint planes [37] (m)
 A255_BASE, A255_YAW = (1.25, 0.0, 0.0), np.pi
 BOX_SIZE = (0.31, 0.08, 0.08)
 Z_TOP, RADIUS = 0.585, 0.05  # circle start (top) and radius [38]-[39]
-START_OFFSET = 0.04  # initial pads 4 cm off the faces (spec A10)
+START_OFFSET = 0.04  # initial pads 4 cm off the faces (docs/papers.md A10)
 DROP_DISTANCE = 0.03
 PREROLL = 2.0  # circle schedule: the fixture holds the box while f_d ramps to 15 N (s)
-# Compliant rubber pads: the stiffness of spec 000.1 Model B (5e4 N/m), damping raised from its
+# Compliant rubber pads: the stiffness of docs/papers.md AN5 (5e4 N/m), damping raised from its
 # 50 to 1000 N s/m (damping ratio ~0.6 against the arms' effective mass): with 50 the pad-object
 # contact mode (~55 rad/s) is far above what the velocity observer sees at T_s = 9 ms and the
 # A255 bounced on the object.
@@ -275,7 +276,7 @@ class CooperativeGraspEnv(ContactEnv):
             AnthropomorphicModel(spatial_a465_spec("pad")),
             AnthropomorphicModel(spatial_a255_spec("pad"), base_xyz=A255_BASE, base_yaw=A255_YAW),
         ]
-        self.signs = (-1.0, 1.0)  # phi_1 = b_1 - x_1, phi_2 = x_2 - b_2 (spec A6)
+        self.signs = (-1.0, 1.0)  # phi_1 = b_1 - x_1, phi_2 = x_2 - b_2 (docs/papers.md A6)
         self.planes = (B1, B2)
         # pad contact point = tip centre + offset (the pads face each other along x)
         self.offsets = [np.array([PAD_RADIUS, 0, 0]), np.array([-PAD_RADIUS, 0, 0])]
@@ -660,8 +661,8 @@ class CooperativeGraspEnv(ContactEnv):
 
 def evaluation_cases(quick: bool = False) -> list[dict]:
     """Paper 000's experiment (full 80 s schedule, 5 seeds) for both baselines; quick: a short
-    time-scaled circle. The paper reports no numbers (spec 000.4): its qualitative claims are
-    given as strings."""
+    time-scaled circle. The paper reports no numbers (paper 000, Figs. 2-6): its qualitative
+    claims are given as strings."""
     paper = {
         "cart_err_rms_mm": "small; larger in constrained motion (Fig. 3)",
         "force_err_rms_N": "F_x tracks f_d with some noise, also on the A255 (Fig. 4)",

@@ -18,20 +18,20 @@ from ..models.impact import Wall, impact_metrics, impedance_response
 from ..sim import ContactParameters, ContactSensor, PhysicsSettings, Robot, build_surface
 from .base import ContactEnv, torque_action_space, vector_box
 
-#: nominal environment of paper 003 (spec 003.5) and the randomisation ranges (ours)
+#: nominal environment of paper 003 (docs/papers.md A23) and the randomisation ranges (ours)
 NOMINAL = {"K_e": 1.0e6, "B_e": 10.0, "v0": 0.1, "x_e": 0.0, "ff": 100.0}
 RANDOM_RANGES = {
-    "K_e": (1.0e4, 1.0e6),  # log-uniform (issue)
+    "K_e": (1.0e4, 1.0e6),  # log-uniform (ours)
     "B_e": (1.0, 100.0),  # log-uniform
     "v0": (0.05, 0.2),  # uniform, m/s
     "x_e": (-0.01, 0.01),  # uniform, m: the wall position (the tip starts touching it)
 }
-NOISE_DEFAULT = {"velocity": 0.01, "acceleration": 10.0}  # spec A22 (0.1 m/s is the variant)
+NOISE_DEFAULT = {"velocity": 0.01, "acceleration": 10.0}  # docs/papers.md A22 (0.1 m/s: variant)
 OPTION_KEYS = frozenset({"K_e", "B_e", "v0", "x_e", "ff", "randomize"})
 
 
 def _impact_physics(dt: float, K_e: float, B_e: float, base: PhysicsSettings) -> PhysicsSettings:
-    """Global compliant contact (spec pybullet_notes): CFM = 1/B_e, ERP = K_e dt / B_e."""
+    """Global compliant contact (docs/papers.md PB2): CFM = 1/B_e, ERP = K_e dt / B_e."""
     return base.with_(contact_erp=K_e * dt / B_e, global_cfm=1.0 / B_e)
 
 
@@ -174,7 +174,7 @@ class _ImpactEnv(ContactEnv):
         self._force = r.force.tolist()
 
     def _noise_draw(self):
-        """Bounded uniform noise on velocity and acceleration (spec A22), one draw per period:
+        """Bounded uniform noise on velocity, acceleration (docs/papers.md A22), one draw a period:
         the same stream and values as ``rng.uniform(-b, b, n)`` for velocity then acceleration.
         ``_nv``, ``_na``: lists of n floats (zeros without noise: no draw)."""
         n = self._n_task
@@ -203,7 +203,7 @@ class _ImpactEnv(ContactEnv):
             self._take(self.sensor.read())
             v_prev = self._v
             self._read_state()
-            self._acc = self._finite_difference(self._v, v_prev)  # x''_{k-1} (spec 003.4)
+            self._acc = self._finite_difference(self._v, v_prev)  # x''_{k-1} (docs/papers.md AN11)
             if self._noisy:
                 self._noise_draw()
         return self._observe_raw()
@@ -372,8 +372,8 @@ class ImpactEnv(_ImpactEnv):
     |  | at the end of each control period (that instant's force, not the period's mean) |
 
     Why 5 physics steps: the controller's period stays the paper's 10 us; the plant is
-    integrated on a finer grid (the thesis spec's T/6...T/10 recommends such a split) so that
-    the Python cost of an env step stays small next to the physics (issue 8's overhead ratio),
+    integrated on a finer grid (docs/papers.md C5) so that
+    the Python cost of an env step stays small next to the physics (the README's throughput target),
     at about the old cost per control step; ``physics={"dt": 1e-6, "steps_per_control": 10}``
     is the finer choice (about 1.7x the cost). Measured against the exact model (the same
     controller on the exact linear plant, ``models.impact``):
@@ -395,9 +395,10 @@ class ImpactEnv(_ImpactEnv):
     (Exact continuous loop: 430.4 N, 11.87 ms, damping ratio 0.00232 (0.00234 sampled at
     10 us); 204 N / 19 ms; 132 N; 239 N.) The ring-down is over-damped by 13-16 % (coefficient
     of restitution 0.9918 vs 0.9927 exact) at every step from 1e-5 down to 1e-6 s: Bullet's
-    compliant contact adds damping that a finer step does not remove (the notes' "needs dt <=
-    1e-6" does not hold for this route); the peak and the contact duration converge. The sampled
-    impedance loop needs a period well below sqrt(M_min/K_e) (32 us at 1 kg, 3 us at 0.01 kg):
+    compliant contact adds damping that a finer step does not remove (the "dt <= 1e-6" of
+    docs/papers.md PB2 does not hold for this route); the peak and the contact duration
+    converge. The sampled impedance loop needs a period well below sqrt(M_min/K_e) (32 us at
+    1 kg, 3 us at 0.01 kg):
     the M_min = 0.01 kg case of Fig. 5 runs at a 2 us period in ``evaluation_cases``.
 
     ## Rendering
@@ -407,8 +408,8 @@ class ImpactEnv(_ImpactEnv):
     15 s (451 frames; rendered frame by frame it would be 30,000).
 
     ## Version History
-    * v0: initial version (physics step 1e-5 s x 1 per period until the throughput pass of
-      issue 8 made it 2e-6 s x 5; the control period stayed 10 us).
+    * v0: initial version (physics step 1e-5 s x 1 per period until the throughput pass
+      made it 2e-6 s x 5; the control period stayed 10 us).
     """
 
     physics = PhysicsSettings(dt=2e-6, steps_per_control=5, contact_slop=0.0)
@@ -529,7 +530,7 @@ class ArmImpactEnv(_ImpactEnv):
     | joint damping | thesis values, applied by PyBullet and in the model |
 
     Five physics steps per period are the fewest that keep the Python cost of an env step (and
-    of the decoupling baselines) within issue 8's overhead targets. Against the exact 1-DOF
+    of the decoupling baselines) within the README's overhead targets. Against the exact 1-DOF
     model, the ``fixed`` first impact: peak +0.004 %, contact duration +0.001 %, ring-down
     damping ratio 0.00263 (exact 0.00232); at 1e-5 s x 1 (v0 before the finer grid): +0.029 %,
     +0.001 %, 0.00242; at 5e-5 s x 1: +0.15 %, +0.25 %, 0.0037.
@@ -541,8 +542,8 @@ class ArmImpactEnv(_ImpactEnv):
     15 s.
 
     ## Version History
-    * v0: initial version (physics step 1e-5 s x 1 per period until the throughput pass of
-      issue 8 made it 2e-6 s x 5; the control period stayed 10 us).
+    * v0: initial version (physics step 1e-5 s x 1 per period until the throughput pass
+      made it 2e-6 s x 5; the control period stayed 10 us).
     """
 
     physics = PhysicsSettings(
@@ -651,7 +652,8 @@ class ArmImpactEnv(_ImpactEnv):
 
 
 # ------------------------------------------------------------------------ evaluation cases
-#: spec 003.5 "indicative values from our reconstruction" (exact model at 1 us; NOT the paper's)
+#: docs/papers.md AN12: "indicative values from our reconstruction" (exact model at 1 us;
+#: NOT the paper's)
 _RECON = {
     "fig5: M_min=10": (430.0, float("inf")),
     "fig5: M_min=5": (333.0, 94.0),
@@ -695,12 +697,12 @@ def evaluation_cases(quick: bool = False) -> list[dict]:
     stated: the M_min = 0.01 kg (Fig. 5) and M_max = 1000 kg
     (Fig. 6) cases at a 2 us control period on the 1 us physics grid (their sampled loops need
     it: at 10 us the M_max = 1000 peak is 417.3 N instead of the exact 415.6 N), the randomised
-    comparison at 50 us x 1. Fig. 6 runs 0.3 s (0.2 s at M_max = 1000), not the spec's 1.5 s:
+    comparison at 50 us x 1. Fig. 6 runs 0.3 s (0.2 s at M_max = 1000), not the longer 1.5 s:
     every case that settles does so within 0.15 s. ``quick`` runs everything at 50 us x 1
     (M_min = 0.01 at 5 us x 1) with short horizons and few seeds. Every case that sets the
     physics gives both ``dt`` and ``steps_per_control`` (the control period is their product).
-    ``paper`` holds the paper's qualitative claims; ``reconstruction`` the spec's exact-model
-    values (not from the paper). ``env_kwargs`` go to ``gymnasium.make``: the full M_max = 1000
+    ``paper`` holds the paper's qualitative claims; ``reconstruction`` our exact-model
+    values (docs/papers.md AN12, not from the paper). ``env_kwargs`` go to ``gymnasium.make``: the full M_max = 1000
     case (100,000 steps) sets its ``max_episode_steps`` there.
     """
     imp, arm = "contactgym/Impact-v0", "contactgym/ArmImpact-v0"

@@ -17,7 +17,7 @@ point where the tip starts (thesis Assumption 3.1).
 | ``random`` | drawn, see below | x or theta, 8 s | 50 + 15 sin wt | 3 ms | 10 s |
 
 (Thesis sections 5.1.1, 5.2.1a, 5.2.1b; w = 2 pi/t_f, and lambda_d = 50 after t_f.) The plane80
-normal is (-sin 79.76, cos 79.76); its x-travel is not in the thesis (spec 7.13: +2 cm).
+normal is (-sin 79.76, cos 79.76); its x-travel is not in the thesis (docs/papers.md T13: +2 cm).
 ``random`` draws a plane or a circle from :func:`random_surface_distribution` (documented
 ranges, the path reachable and away from the q2 = 0 singularity).
 
@@ -35,8 +35,8 @@ the estimated circle passes through the start point with the known centre height
 true surface is the true circle at theta_d; the adaptive law places it on its estimated circle,
 thesis 5.15-5.16). The circle reference starts at the start point's angle, except in ``circle``,
 which follows the thesis literally: theta_d(0) = 46 deg while the tip starts at the intersection
-of the true and estimated circles, 66.8 deg on the true circle (53.5 deg on the estimate; spec
-7.12), i.e. 10 cm of arc from the desired point.
+of the true and estimated circles, 66.8 deg on the true circle (53.5 deg on the estimate;
+docs/papers.md T12), i.e. 10 cm of arc from the desired point.
 
 ## Action Space
 ``Box(-1, 1, (3,), float32)``: joint torques normalised by the torque limits (250, 150, 40) N m of
@@ -80,7 +80,7 @@ max_episode_steps=n)``) gets ``info["episode_metrics"]`` of the episode so far.
 true surface over the episode / over its last 20%; ``orient_err_max_deg`` /
 ``orient_err_final_deg`` likewise for |phi - phi_true| (true normal at the tip's foot point);
 ``force_err_max_N`` / ``force_err_final_N``: max |lambda - lambda_d| (all / last 20%);
-``force_overshoot_pct``: max (lambda - lambda_d)/lambda_d over the episode (spec 7.25);
+``force_overshoot_pct``: max (lambda - lambda_d)/lambda_d over the episode (docs/papers.md T25);
 ``param_conv_time_s``: time after which ||theta^_S - theta_S||/||theta_S|| stays below 1% (NaN
 for a policy that reports no estimate; a policy reports theta^_S through the write-only
 ``controller_context()["report_estimate"]``); ``contact_losses``: contact -> no-contact
@@ -98,7 +98,7 @@ the surface body (the tip's is 1, PyBullet multiplies them); ``force_noise`` a d
 ## Physics
 PyBullet, rigid contact (no contact stiffness, Bullet's 1e-5 m slop), physics step dt = 0.5 ms,
 the control period T of the scenario is an integer number of physics steps (6 or 8, torque held:
-the plant on a grid of T/6 or T/8, spec section 0; a ``physics`` dt must divide T),
+the plant on a grid of T/6 or T/8, docs/papers.md C5; a ``physics`` dt must divide T),
 10 solver iterations, gravity (0, -9.81, 0), restitution 0, link damping zeroed, URDF joint
 damping (2.6, 2.5, 1.5) N m s/rad; the rigid arm (no motor model). The surface body is offset by
 the tip radius, so phi(tip centre) = 0 at contact. A circle is built as a ball whose equator
@@ -262,7 +262,7 @@ def _thesis_circle_start():
 
 
 def scenario_task(name: str) -> Task:
-    """The thesis's runs (spec §5) as tasks; see the module docstring's table."""
+    """The thesis's runs (thesis ch. 5) as tasks; see the module docstring's table."""
     if name == "plane60":
         return _plane_task(
             name, (0.482, 0.154), 60.0, 0.03, 45.0,

@@ -4,7 +4,7 @@
 Two robots share one PyBullet world. The **slave**, the spatial A465 (joints 1-3, robot
 ``a465_spatial``, base at the origin), touches an unknown sphere with its ball tip: centre
 (h, j, k) = (0.45, 0, 0.1) m, R = 0.15 m (thesis 5.18), starting at rest at the sphere's top
-(0.45, 0, 0.25) (spec 7.16). The **master**, a light Phantom-like 3-DOF arm (robot
+(0.45, 0, 0.25) (docs/papers.md T16). The **master**, a light Phantom-like 3-DOF arm (robot
 ``haptic_master``, base at (0, 0.6, 0)), touches nothing. The master's tip maps to the slave's
 reference through master forward kinematics, the workspace map and slave inverse kinematics
 (thesis 4.5): ``x_s = c_s + scale (x_m - c_m)`` with c_m the master's neutral tip point
@@ -65,7 +65,7 @@ ValueError at reset). ``start_gap`` lifts that point. Master at rest at its neut
 randomness except the packet drops.
 
 ## Episode End
-Truncated at ``duration`` (15 s: t_f = 10 s, run 15 s, spec 7.14). Terminated with
+Truncated at ``duration`` (15 s: t_f = 10 s, run 15 s, docs/papers.md T14). Terminated with
 ``info["unstable"]`` if the state is not finite or the tip penetrates the sphere > 1 cm. A contact
 loss does not end the episode (it is counted). Registered with ``max_episode_steps=15000`` (15 s at
 1 ms); a longer ``duration`` or a shorter control period needs ``gymnasium.make(...,
@@ -100,7 +100,7 @@ error < 1.5 mm).
 ## Physics
 | setting | value |
 |---|---|
-| physics dt / control T | 0.1 ms / 1 ms (10 physics steps per env step; spec 0: T/6...T/10) |
+| physics dt / control T | 0.1 ms / 1 ms (10 physics steps per env step; docs/papers.md C5) |
 | solver iterations | 10 |
 | contact | rigid (Bullet default ERP/CFM), slop 1e-5 m, restitution 0 |
 | friction | 0 (frictionless, as the thesis's simulations) |
@@ -111,13 +111,13 @@ error < 1.5 mm).
 Every law runs once per control period T = 1 ms with a zero-order hold: the slave law, the
 master law (4.15), the virtual surface and force (4.4)-(4.7), the human model, the channel and
 the workspace map; PyBullet integrates both robots on the 0.1 ms grid with the torques held.
-The master follows the reduced closed loop of the spec in ``"human"`` mode, evaluated once per
-T (the spec's ODE is written for the sampled master law; its normal rate is solved for
+The master follows the reduced closed loop of docs/papers.md TN8 in ``"human"`` mode, evaluated
+once per T (that ODE is written for the sampled master law; its normal rate is solved for
 lambda_v at t + T): the env applies the torque Y_m theta_m = H_m a + C_m dq + D_m dq + g_m
 (PyBullet's exact inverse dynamics of the master, the thesis's perfect-model assumption) with
 a = (dq_cmd - dq_m)/T, held over the 10 substeps, so the master's velocity at t + T is the
 reduced ODE's up to the change of H_m within one period. In ``"agent"`` mode the master gets
-the operator's torque plus (4.15) with the non-causal inertia term dropped (spec 7.19):
+the operator's torque plus (4.15) with the non-causal inertia term dropped (docs/papers.md T19):
 C_m dq + D_m dq + g_m - J_phiv^T (k_pv dl_vs + k_Fiv dF_vs), held over the period.
 
 ## Rendering
@@ -130,7 +130,7 @@ simulated time, every 33rd control step; the 15 s episode is a 15 s clip.
 * v0: initial release. Retuned (same id) when the A465 table gained the reflected motor inertia:
   start at the slop depth, normal-only pre-load, k_ps = 4000, k_is = 3000, agent-mode master gains.
   Plant moved (same id) from 1 ms to 0.1 ms physics steps under the unchanged 1 ms control
-  period (issue 8 throughput: the env's per-step Python work over 10 physics steps); figures
+  period (throughput, README: the env's per-step Python work over 10 physics steps); figures
   re-measured.
 """
 
@@ -163,7 +163,7 @@ MASTER_BASE = (0.0, 0.6, 0.0)
 MASTER_NEUTRAL_LOCAL = (0.13, 0.0, 0.12)  # master tip at the start, in its base frame
 FORCE_SCALE = 10.0  # k (5.19)
 TRANSIENT_S = 0.5  # length of the contact-establishment transient in the metrics (s)
-PLANT_SUBSTEPS = 10  # physics steps per 1 ms control period (spec section 0: plant on T/6...T/10)
+PLANT_SUBSTEPS = 10  # physics steps per 1 ms control period (docs/papers.md C5)
 
 
 class Channel:
@@ -641,7 +641,7 @@ class TeleoperationEnv(ContactEnv):
             "master_torque_limit": self.master_model.torque_limit.copy(),
             "start_point": self.start_point.copy(),  # the known contact point (Assumption 3.1)
             "normal0": self.normal0.copy(),  # approach direction, used until a force is felt
-            "surface_delay_steps": 1,  # tau = T in (4.4)/(5.1) (spec 5, [REC])
+            "surface_delay_steps": 1,  # tau = T in (4.4)/(5.1) (docs/papers.md TN10)
             "force_scale": FORCE_SCALE,
             "master_neutral": self.master_neutral.copy(),
             "workspace_scale": self.workspace_scale,

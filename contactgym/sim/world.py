@@ -22,11 +22,11 @@ class PhysicsSettings:
         dt: physics time step (s). The control period is ``dt * steps_per_control``.
         steps_per_control: physics steps per env step; torques are re-sent before each one.
         solver_iterations: constraint-solver iterations (10 is as accurate as 50 for the rigid
-            contacts here, see spec/pybullet_notes.md).
+            contacts here, see docs/papers.md PB3).
         gravity: world gravity vector (m/s^2).
         contact_erp, global_cfm: global contact error-reduction and constraint-force mixing;
-            ``None`` keeps Bullet's defaults (rigid contact). The compliant-contact route of the
-            notes sets ``global_cfm = 1/B`` and ``contact_erp = K dt / B``.
+            ``None`` keeps Bullet's defaults (rigid contact). The compliant-contact route of
+            docs/papers.md PB2 sets ``global_cfm = 1/B`` and ``contact_erp = K dt / B``.
         contact_slop: Bullet's allowed penetration (m).
         restitution: default 0 (restitution is unreliable for impact studies).
         extra: any further ``setPhysicsEngineParameter`` keywords.
