@@ -702,8 +702,8 @@ def evaluation_cases(quick: bool = False) -> list[dict]:
     (M_min = 0.01 at 5 us x 1) with short horizons and few seeds. Every case that sets the
     physics gives both ``dt`` and ``steps_per_control`` (the control period is their product).
     ``paper`` holds the paper's qualitative claims; ``reconstruction`` our exact-model
-    values (docs/papers.md AN12, not from the paper). ``env_kwargs`` go to ``gymnasium.make``: the full M_max = 1000
-    case (100,000 steps) sets its ``max_episode_steps`` there.
+    values (docs/papers.md AN12, not from the paper). ``env_kwargs`` go to ``gymnasium.make``:
+    the full M_max = 1000 case (100,000 steps) sets its ``max_episode_steps`` there.
     """
     imp, arm = "contactgym/Impact-v0", "contactgym/ArmImpact-v0"
     # the control period is dt * steps_per_control: every case that sets the physics states both
