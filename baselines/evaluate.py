@@ -2,15 +2,24 @@
 
     python -m baselines.evaluate [--env ID ...] [--baseline NAME ...] [--scenario NAME ...]
                                  [--seeds N] [--quick | --full] [--out DIR] [--no-plots]
+                                 [--workers N | --ray [--address HOST:PORT]] [--resume]
 
 Each env module publishes ``evaluation_cases(quick)``: the scenarios, baselines, seeds and the
 paper's reported figures. For every case and seed this script runs one episode with the analytic
 baseline, records ``info["episode_metrics"]``, and writes
 
+- ``DIR/episodes.jsonl``: one line per episode as it finishes (its metrics and wall time), and
+  ``DIR/episodes/<key>.npz``, its time series for the plots (a few hundred MB for ``--full``);
+  ``--resume`` after an interruption runs only the episodes these do not hold yet;
 - ``DIR/results.json``: a list of ``{"env", "scenario", "baseline", "seed", "metrics", "paper",
   "wall_s"}`` records (non-finite numbers are written as the strings "inf", "-inf", "nan");
 - ``DIR/results.md``: our figures next to the papers' (mean and spread over seeds);
 - PNG plots that reproduce the papers' figures (from ``contactgym.reports``).
+
+Episodes run one after the other by default; ``--workers N`` spreads them over N local processes
+(one PyBullet client each), ``--ray`` over Ray tasks (one CPU each) on this machine or, with
+``--address``, on a running Ray cluster (needs the ``distributed`` extra). Whatever the order in
+which episodes finish, ``results.json`` and ``results.md`` list them in the serial run's order.
 
 The default is the quick set (a few minutes on a 2-core laptop); ``--full`` runs the complete
 reproductions. Runs are seeded: a second run with the same seeds gives the same numbers.
@@ -19,8 +28,13 @@ reproductions. Runs are seeded: a second run with the same seeds gives the same 
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import math
+import multiprocessing
+import os
+import shutil
+import signal
 import sys
 import time
 from collections import defaultdict
@@ -89,6 +103,17 @@ def jsonable(value):
         return v if math.isfinite(v) else str(v)
     if isinstance(value, np.ndarray):
         return jsonable(value.tolist())
+    return value
+
+
+def from_jsonable(value):
+    """Undo :func:`jsonable`'s strings for non-finite numbers ("inf", "-inf", "nan")."""
+    if isinstance(value, dict):
+        return {k: from_jsonable(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [from_jsonable(v) for v in value]
+    if value in ("inf", "-inf", "nan"):
+        return float(value)
     return value
 
 
@@ -191,7 +216,31 @@ def parse_args(argv):
     )
     p.add_argument("--out", default="results", help="output folder (default: results/)")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    where = p.add_mutually_exclusive_group()
+    where.add_argument(
+        "--workers",
+        type=int,
+        default=1,
+        help="local processes running episodes side by side (default 1: in this process)",
+    )
+    where.add_argument(
+        "--ray", action="store_true", help="run the episodes as Ray tasks (one CPU each)"
+    )
+    p.add_argument(
+        "--address",
+        default=None,
+        help="with --ray: HOST:PORT of a running Ray cluster (default: a local Ray instance)",
+    )
+    p.add_argument(
+        "--resume",
+        action="store_true",
+        help="keep the episodes DIR/episodes.jsonl already holds and run only the missing ones",
+    )
     args = p.parse_args(argv)
+    if args.workers < 1:
+        p.error("--workers must be >= 1")
+    if args.address and not args.ray:
+        p.error("--address needs --ray")
     known = contactgym.env_ids()
     for env_id in args.env or []:
         if env_id not in known:
@@ -214,6 +263,130 @@ def plan(args) -> list[tuple[str, dict, int]]:
     return jobs
 
 
+def job_key(env_id: str, case: dict, seed: int) -> str:
+    """Names one episode across runs: the env, the whole case (its settings) and the seed."""
+    text = json.dumps(jsonable({"env": env_id, "case": case, "seed": seed}), sort_keys=True)
+    return hashlib.sha1(text.encode()).hexdigest()[:16]
+
+
+def _serial(jobs):
+    for i, job in enumerate(jobs):
+        yield i, run_episode(*job)
+
+
+def _ignore_sigint():
+    # Ctrl-C reaches the whole process group: the parent alone stops the run, quietly
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _processes(jobs, workers: int):
+    """Episodes over local processes, as they finish (forkserver: no PyBullet state is forked)."""
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    methods = multiprocessing.get_all_start_methods()
+    context = multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
+    with ProcessPoolExecutor(workers, mp_context=context, initializer=_ignore_sigint) as pool:
+        futures = {pool.submit(run_episode, *job): i for i, job in enumerate(jobs)}
+        try:
+            for future in as_completed(futures):
+                yield futures[future], future.result()
+        finally:  # interrupted: drop the episodes that have not started
+            pool.shutdown(cancel_futures=True)
+
+
+def _ray_tasks(jobs, address: str | None):
+    """Episodes as Ray tasks (one CPU each), as they finish."""
+    from contactgym.integrations import init_ray
+
+    ray = init_ray(address)
+    task = ray.remote(num_cpus=1)(run_episode)
+    pending = {task.remote(*job): i for i, job in enumerate(jobs)}
+    try:
+        while pending:
+            ready, _ = ray.wait(list(pending), num_returns=1)
+            yield pending.pop(ready[0]), ray.get(ready[0])
+    finally:
+        for ref in pending:
+            ray.cancel(ref)
+
+
+class _Store:
+    """The per-episode record of a run: ``episodes.jsonl`` (metrics) and ``episodes/*.npz``.
+
+    A line is appended once the episode's time series is on disk, so a line always has its
+    log; a line cut short by a kill is ignored (that episode runs again on ``--resume``).
+    """
+
+    def __init__(self, out: Path, keep_logs: bool, resume: bool):
+        self.lines, self.logs, self.keep_logs = out / "episodes.jsonl", out / "episodes", keep_logs
+        if not resume:
+            self.lines.unlink(missing_ok=True)
+            shutil.rmtree(self.logs, ignore_errors=True)
+        self.logs.mkdir(exist_ok=True)
+
+    def done(self) -> dict[str, dict]:
+        """key -> record of the finished episodes (with their logs where the plots need them)."""
+        records = {}
+        if self.lines.exists():
+            for line in self.lines.read_text().splitlines():
+                try:
+                    record = json.loads(line)
+                except json.JSONDecodeError:
+                    continue
+                if not self.keep_logs or self._log_path(record["key"]).exists():
+                    records[record["key"]] = record
+        return records
+
+    def add(self, key: str, job, metrics: dict, log: dict, wall: float) -> dict:
+        env_id, case, seed = job
+        if self.keep_logs:
+            tmp = self.logs / f"{key}.tmp.npz"
+            np.savez_compressed(tmp, **log)
+            os.replace(tmp, self._log_path(key))
+        record = jsonable(
+            {
+                "key": key,
+                "env": env_id,
+                "scenario": case["scenario"],
+                "baseline": case["baseline"],
+                "seed": seed,
+                "metrics": metrics,
+                "wall_s": wall,
+            }
+        )
+        with self.lines.open("a") as f:
+            f.write(json.dumps(record) + "\n")
+        return record
+
+    def log(self, key: str) -> dict:
+        with np.load(self._log_path(key)) as data:
+            return {k: data[k] for k in data.files}
+
+    def _log_path(self, key: str) -> Path:
+        return self.logs / f"{key}.npz"
+
+
+def _progress(total: int, initial: int):
+    try:
+        from tqdm import tqdm
+    except ImportError:  # the progress bar is optional
+
+        class tqdm:
+            def __init__(self, **_):
+                pass
+
+            def update(self, n=1):
+                pass
+
+            def set_postfix_str(self, text):
+                pass
+
+            def close(self):
+                pass
+
+    return tqdm(total=total, initial=initial, desc="evaluate", unit="episode", file=sys.stderr)
+
+
 def main(argv=None) -> int:
     args = parse_args(argv)
     out = Path(args.out)
@@ -222,19 +395,47 @@ def main(argv=None) -> int:
     if not jobs:
         print("nothing to run: no evaluation case matches the selection", file=sys.stderr)
         return 1
-    try:
-        from tqdm import tqdm
-    except ImportError:  # the progress bar is optional
+    keys = [job_key(*job) for job in jobs]
+    if len(set(keys)) != len(keys):
+        raise ValueError("two evaluation cases of the selection are identical")
+    store = _Store(out, keep_logs=not args.no_plots, resume=args.resume)
+    done = {k: r for k, r in store.done().items() if k in set(keys)}
+    todo = [(key, job) for key, job in zip(keys, jobs, strict=True) if key not in done]
+    if args.resume:
+        print(f"resuming: {len(done)} of {len(jobs)} episodes already done", file=sys.stderr)
+    if todo:
+        todo_jobs = [job for _, job in todo]
+        if args.ray:
+            finished = _ray_tasks(todo_jobs, args.address)
+        elif args.workers > 1:
+            finished = _processes(todo_jobs, args.workers)
+        else:
+            finished = _serial(todo_jobs)
+        bar = _progress(len(jobs), len(done))
+        try:
+            for i, (metrics, log, wall) in finished:
+                key, job = todo[i]
+                done[key] = store.add(key, job, metrics, log, wall)
+                record = done[key]
+                name = record["env"].partition("/")[2]
+                bar.set_postfix_str(f"{name} {record['scenario']} {record['baseline']}")
+                bar.update()
+        except KeyboardInterrupt:
+            finished.close()
+            bar.close()
+            print(
+                f"\ninterrupted: {len(done)} of {len(jobs)} episodes are in "
+                f"{store.lines}; run again with --resume to finish",
+                file=sys.stderr,
+            )
+            return 130
+        bar.close()
 
-        def tqdm(x, **_):
-            return x
-
+    # every record goes through its JSON line, so a resumed run writes what a fresh one does
     records, runs = [], defaultdict(list)
-    bar = tqdm(jobs, desc="evaluate", unit="episode", file=sys.stderr)
-    for env_id, case, seed in bar:
-        if hasattr(bar, "set_postfix_str"):
-            bar.set_postfix_str(f"{env_id.split('/')[-1]} {case['scenario']} {case['baseline']}")
-        metrics, log, wall = run_episode(env_id, case, seed)
+    for (env_id, case, seed), key in zip(jobs, keys, strict=True):
+        r = done[key]
+        metrics = from_jsonable(r["metrics"])
         records.append(
             {
                 "env": env_id,
@@ -243,16 +444,16 @@ def main(argv=None) -> int:
                 "seed": seed,
                 "metrics": metrics,
                 "paper": case.get("paper", {}),
-                "wall_s": wall,
+                "wall_s": r["wall_s"],
             }
         )
-        runs[env_id].append((case, seed, metrics, log))
+        if not args.no_plots:
+            runs[env_id].append((case, seed, metrics, store.log(key)))
     (out / "results.json").write_text(json.dumps(jsonable(records), indent=1))
     table = markdown_table(records)
     plots = []
-    if not args.no_plots:
-        for env_id, env_runs in runs.items():
-            plots += make_plots(env_id, env_runs, out)
+    for env_id, env_runs in runs.items():
+        plots += make_plots(env_id, env_runs, out)
     header = (
         f"# contactgym baseline evaluation ({'quick' if args.quick else 'full'} set)\n\n"
         "Our figures (mean ± std over seeds) next to the papers' reported figures. "
