@@ -1,0 +1,244 @@
+"""baselines.sweep without Ray: the config, the trial settings, and the trials run in-process."""
+
+import json
+from pathlib import Path
+
+import pytest
+
+from baselines import sweep, train
+
+SWEEPS = Path(sweep.__file__).resolve().parent / "sweeps"
+
+
+def write(tmp_path, text: str) -> Path:
+    path = tmp_path / "sweep.yml"
+    path.write_text(text)
+    return path
+
+
+def test_example_configs_load_with_their_trial_counts():
+    impact = sweep.load_config(SWEEPS / "impact_switching.yml")
+    assert sweep.count_trials(impact) == 6  # 2 algorithms x 3 seeds
+    assert impact["trial"]["env"] == "contactgym/Impact-v0"
+    surface = sweep.load_config(SWEEPS / "surface_robustness.yml")
+    assert sweep.count_trials(surface) == 18  # 2 baselines x 3 noise levels x 3 frictions
+    assert set(sweep.find_spaces(surface["trial"])) == {
+        "baseline",
+        "env_kwargs.force_noise.sigma",
+        "env_kwargs.friction",
+    }
+
+
+def test_spaces_nest_and_exponents_read_as_numbers(tmp_path):
+    config = sweep.load_config(
+        write(
+            tmp_path,
+            """
+metric: peak_force_N
+mode: min
+num_samples: 3
+trial:
+  kind: train
+  env: contactgym/Impact-v0
+  algo: dqn
+  seed: {grid: [0, 1]}
+  hyperparams: {learning_rate: {loguniform: [1e-4, 1e-3]}, gamma: 0.99}
+""",
+        )
+    )
+    spaces = sweep.find_spaces(config["trial"])
+    assert spaces == {
+        "seed": ("grid", [0, 1]),
+        "hyperparams.learning_rate": ("loguniform", [1e-4, 1e-3]),
+    }
+    assert sweep.count_trials(config) == 6
+
+
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        ("metric: x\nmode: low\ntrial: {kind: evaluate}", "mode must be min or max"),
+        ("metric: x\nmode: min\nseeds: 3\ntrial: {kind: evaluate}", "unknown keys ['seeds']"),
+        ("mode: min\ntrial: {kind: evaluate}", "missing 'metric'"),
+        ("metric: x\nmode: min\ntrial: {kind: fit}", "trial.kind must be train or evaluate"),
+        (
+            "metric: x\nmode: min\ntrial: {kind: train, env: contactgym/Impact-v0, timestep: 5}",
+            "trial: unknown keys ['timestep'] for kind train",
+        ),
+        (
+            "metric: x\nmode: min\ntrial: {kind: train, env: contactgym/Nope-v0, algo: ppo}",
+            "unknown env 'contactgym/Nope-v0'",
+        ),
+        (
+            "metric: x\nmode: min\n"
+            "trial: {kind: train, env: contactgym/Impact-v0, algo: {grid: [ppo, a2c]}}",
+            "trial.algo must be one of ['ppo', 'sac', 'dqn'], got 'a2c'",
+        ),
+        (
+            "metric: x\nmode: min\ntrial: {kind: train, env: contactgym/Impact-v0, algo: ppo,"
+            " hyperparams: {learning_rate: {loguniform: [0, 1]}}}",
+            "hyperparams.learning_rate: loguniform needs 0 < low",
+        ),
+        (
+            "metric: x\nmode: min\ntrial: {kind: train, env: contactgym/Impact-v0, algo: ppo,"
+            " seed: {grid: []}}",
+            "seed: grid needs a non-empty list",
+        ),
+        (
+            "metric: x\nmode: min\ntrial: {kind: evaluate, env: contactgym/Impact-v0,"
+            " baseline: fixed, agent: runs/x}",
+            "either trial.baseline or trial.agent",
+        ),
+        (
+            "metric: x\nmode: min\n"
+            "trial: {kind: evaluate, env: contactgym/Impact-v0, baseline: {grid: [fixed, pd]}}",
+            "contactgym/Impact-v0 has no baseline 'pd'",
+        ),
+        (
+            "metric: x\nmode: min\ntrial: {kind: evaluate, env: contactgym/SurfaceTracking-v0,"
+            " baseline: adaptive, scenario: plane70}",
+            "has no evaluation case 'plane70'",
+        ),
+        (
+            "metric: x\nmode: min\nscheduler: {type: asha}\n"
+            "trial: {kind: evaluate, env: contactgym/Impact-v0, baseline: fixed}",
+            "a scheduler needs train trials",
+        ),
+        (
+            "metric: x\nmode: min\nscheduler: {type: hyperband}\n"
+            "trial: {kind: train, env: contactgym/Impact-v0, algo: dqn}",
+            "scheduler.type must be asha or median",
+        ),
+        (
+            "metric: x\nmode: min\ntrial: {kind: train, env: contactgym/SurfaceTracking-v0,"
+            " algo: ppo, wrapper: gains}",
+            "trial.wrapper gains needs trial.baseline",
+        ),
+    ],
+)
+def test_bad_configs_are_refused_with_the_key_named(tmp_path, text, message):
+    path = write(tmp_path, text)
+    with pytest.raises(sweep.SweepConfigError) as e:
+        sweep.load_config(path)
+    assert message in str(e.value) and str(path) in str(e.value)
+
+
+def test_main_reports_a_bad_config_without_starting_ray(tmp_path, capsys):
+    path = write(tmp_path, "metric: x\nmode: up\ntrial: {kind: evaluate}")
+    assert sweep.main([str(path), "--out", str(tmp_path / "out")]) == 2
+    assert "mode must be min or max" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        sweep.parse_args([str(path), "--resume", "--num-samples", "3"])
+
+
+def test_evaluation_case_takes_the_benchmark_case_and_the_trial_conditions():
+    case = sweep.evaluation_case(
+        {
+            "kind": "evaluate",
+            "env": "contactgym/SurfaceTracking-v0",
+            "scenario": "random",
+            "baseline": "adaptive",
+            "env_kwargs": {"friction": 0.1, "force_noise": {"sigma": 0.5}},
+            "seeds": [3, 4],
+        }
+    )
+    assert case["reset_options"] == {"scenario": "random"}  # the benchmark's case
+    assert case["env_kwargs"] == {"friction": 0.1, "force_noise": {"sigma": 0.5}}
+    assert case["baseline"] == "adaptive" and case["seeds"] == [3, 4]
+    plain = sweep.evaluation_case(
+        {"kind": "evaluate", "env": "contactgym/Impact-v0", "baseline": "fixed", "seed": 7}
+    )
+    assert plain["reset_options"] == {} and plain["seeds"] == [7]
+
+
+def test_train_argv_is_what_baselines_train_reads(tmp_path):
+    config = {
+        "kind": "train",
+        "env": "contactgym/Impact-v0",
+        "algo": "ppo",
+        "wrapper": "impedance",
+        "wrapper_kwargs": {"hold": 10},
+        "env_kwargs": {"duration": 0.05},
+        "seed": 2,
+        "timesteps": 3000,
+        "hyperparams": {"gamma": 0.95, "ppo": {"n_steps": 256}, "dqn": {"learning_starts": 9}},
+        "compare": ["fixed"],
+    }
+    args = train.parse_args(sweep.train_argv(config, tmp_path))
+    assert (args.env, args.algo, args.wrapper, args.seed, args.timesteps) == (
+        "contactgym/Impact-v0",
+        "ppo",
+        "impedance",
+        2,
+        3000,
+    )
+    assert args.hyperparams == {"gamma": 0.95, "n_steps": 256}  # the DQN-only keys stay out
+    assert args.wrapper_kwargs == {"hold": 10} and args.env_kwargs == {"duration": 0.05}
+    assert args.compare == ["fixed"] and args.out == str(tmp_path) and args.no_progress
+
+
+TINY_TRAIN = {
+    "kind": "train",
+    "env": "contactgym/Impact-v0",
+    "algo": "dqn",
+    "wrapper": "impedance",
+    "wrapper_kwargs": {"hold": 10},
+    "env_kwargs": {"duration": 0.005},
+    "reset_options": {"randomize": True},
+    "seed": 0,
+    "timesteps": 300,
+    "eval_freq": 100,
+    "eval_episodes": 1,
+    "compare": ["mass_switching"],
+    "hyperparams": {
+        "learning_starts": 50,
+        "buffer_size": 500,
+        "policy_kwargs": "dict(net_arch=[8])",
+    },
+}
+
+
+def test_train_trial_reports_evaluations_while_training_then_the_final_one(tmp_path):
+    pytest.importorskip("stable_baselines3")
+    reports = []
+    final = sweep.train_trial(dict(TINY_TRAIN), tmp_path, reports.append)
+    assert [r["timesteps"] for r in reports] == [100, 200]  # 300: the final evaluation
+    assert all("peak_force_N" in r for r in reports)
+    assert final["timesteps"] == 300 and "peak_force_N" in final
+    saved = json.loads((tmp_path / "train" / "eval.json").read_text())
+    assert final["peak_force_N"] == saved["agent"]["peak_force_N"]
+    assert final["analytic"]["mass_switching"]["peak_force_N"] > 0
+    # same episodes, same (deterministic) policy: the agent evaluated as an evaluate trial
+    again = sweep.evaluate_trial(
+        {
+            "kind": "evaluate",
+            "env": "contactgym/Impact-v0",
+            "agent": str(tmp_path / "train"),
+            "env_kwargs": {"duration": 0.005},
+            "reset_options": {"randomize": True},
+            "seed": sweep.EVAL_SEED,
+        },
+        tmp_path,
+    )
+    assert again["peak_force_N"] == pytest.approx(final["peak_force_N"])
+    assert json.loads((tmp_path / "episodes.json").read_text())[0]["seed"] == sweep.EVAL_SEED
+    # the SB3 hook is gone once the trial ends
+    from stable_baselines3.common.base_class import BaseAlgorithm
+
+    assert BaseAlgorithm._init_callback.__qualname__ == "BaseAlgorithm._init_callback"
+
+
+def test_evaluate_trial_averages_the_seeds_of_a_baseline(tmp_path):
+    config = {
+        "kind": "evaluate",
+        "env": "contactgym/Impact-v0",
+        "baseline": "fixed",
+        "env_kwargs": {"duration": 0.01, "physics": {"dt": 5e-5, "steps_per_control": 1}},
+        "reset_options": {"randomize": True},
+        "seeds": [0, 1],
+    }
+    result = sweep.evaluate_trial(config, tmp_path)
+    episodes = json.loads((tmp_path / "episodes.json").read_text())
+    peaks = [e["metrics"]["peak_force_N"] for e in episodes]
+    assert result["episodes"] == 2 and peaks[0] != peaks[1]
+    assert result["peak_force_N"] == pytest.approx(sum(peaks) / 2)
