@@ -406,6 +406,13 @@ def main(argv=None) -> int:
     if todo:
         todo_jobs = [job for _, job in todo]
         if args.ray:
+            from contactgym.integrations import init_ray
+
+            try:
+                init_ray(args.address)
+            except ImportError as e:
+                print(f"error: {e}", file=sys.stderr)
+                return 2
             finished = _ray_tasks(todo_jobs, args.address)
         elif args.workers > 1:
             finished = _processes(todo_jobs, args.workers)

@@ -58,6 +58,7 @@ from __future__ import annotations
 import argparse
 import csv
 import json
+import logging
 import math
 import os
 import re
@@ -603,9 +604,12 @@ def _progress_callback(metric: str, swept: list[str], config: dict):
             )
 
         def on_trial_error(self, iteration, trials, trial, **info):
+            written = Path(trial.error_file or "")  # Tune's copy, before it reaches DIR
+            lines = written.read_text().strip().splitlines() if written.is_file() else [""]
             print(
                 f"[{finished(trials, trial)}/{total}] FAILED  {name(trial)}  "
-                f"{_label(trial.config, swept)}: see {Path(trial.path) / 'error.txt'}",
+                f"{_label(trial.config, swept)}: {lines[-1]} "
+                f"(traceback: {Path(trial.path) / 'error.txt'})",
                 flush=True,
             )
 
@@ -790,7 +794,13 @@ def main(argv=None) -> int:
 
     os.environ.setdefault("TUNE_GLOBAL_CHECKPOINT_S", "2")  # keep the resume state fresh
     os.environ.setdefault("TUNE_DISABLE_AUTO_CALLBACK_LOGGERS", "1")  # make_tuner picks them
-    ray = init_ray(args.address)
+    try:
+        ray = init_ray(args.address)
+    except ImportError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    # failed trials: a line each from the progress callback, not Tune's tracebacks
+    logging.getLogger("ray.tune").setLevel(logging.CRITICAL)
     metric, total = config["metric"], count_trials(config)
     if args.resume:
         kept = len(list((out / "trials").glob("*/trial_result.json")))
