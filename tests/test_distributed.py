@@ -3,6 +3,7 @@ RLlib env ids. Selected with ``-m ray``; skipped without the ``distributed`` ext
 
 import json
 import os
+import shutil
 import signal
 import socket
 import subprocess
@@ -89,6 +90,7 @@ def ray_env():
         yield env
     finally:
         stop_processes_under(tmp)
+        shutil.rmtree(tmp, ignore_errors=True)
 
 
 def run_sweep(env, *args, timeout=240):
