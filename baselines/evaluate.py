@@ -322,6 +322,10 @@ class _Store:
         if not resume:
             self.lines.unlink(missing_ok=True)
             shutil.rmtree(self.logs, ignore_errors=True)
+        elif self.lines.exists():  # drop a line a kill cut short, so appends start a new line
+            text = self.lines.read_bytes()
+            if text and not text.endswith(b"\n"):
+                self.lines.write_bytes(text[: text.rfind(b"\n") + 1])
         self.logs.mkdir(exist_ok=True)
 
     def done(self) -> dict[str, dict]:

@@ -511,16 +511,20 @@ def run_trial(config: dict) -> None:
 
     trial_dir = Path(tune.get_context().get_trial_dir())
     kept = trial_dir / "trial_result.json"
-    if kept.exists():
+    try:
         tune.report(json.loads(kept.read_text()))
         return
+    except (FileNotFoundError, json.JSONDecodeError):
+        pass  # not finished (or its record was cut short): run it
     start = time.perf_counter()
     if config["kind"] == "train":
         metrics = train_trial(config, trial_dir, tune.report)
     else:
         metrics = evaluate_trial(config, trial_dir)
     metrics = {**metrics, "wall_s": time.perf_counter() - start, "final": True}
-    kept.write_text(json.dumps(metrics))
+    tmp = kept.with_suffix(".tmp")
+    tmp.write_text(json.dumps(metrics))
+    os.replace(tmp, kept)  # whole or absent, whatever stops the driver
     tune.report(metrics)
 
 

@@ -498,7 +498,8 @@ def run(config) -> dict:
     if args.wrapper not in (None, wrapper):  # another wrapper than the file's: not its kwargs
         wrapper, wrapper_kwargs = args.wrapper, {}
     wrapper_kwargs.update(args.wrapper_kwargs)
-    baseline = args.baseline or wrapper_kwargs.pop("baseline", None) or params.get("baseline")
+    file_baseline = wrapper_kwargs.pop("baseline", None)  # never also passed as a kwarg
+    baseline = args.baseline or file_baseline or params.get("baseline")
     algo_kwargs = {k: v for k, v in params.items() if k not in ZOO_KEYS + ("baseline",)}
     fns = [
         make_env_fn(

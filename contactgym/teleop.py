@@ -32,8 +32,11 @@ CONTACT_FORCE = 0.05  # N: below this the received force carries no surface norm
 
 def make_env(render_mode: str | None = "human", **kwargs) -> gym.Env:
     """Teleoperation-v0 with the operator outside the env (``operator="agent"``); ``kwargs`` are
-    the env's other arguments (``duration``, ``delay_ms``, ``packet_loss``, ...)."""
-    return gym.make(ENV_ID, operator="agent", render_mode=render_mode, **kwargs)
+    the env's other arguments (``duration``, ``delay_ms``, ``packet_loss``, ...). The session
+    ends at ``duration`` or when the operator quits, so no registry ``TimeLimit`` applies."""
+    return gym.make(
+        ENV_ID, operator="agent", render_mode=render_mode, max_episode_steps=-1, **kwargs
+    )
 
 
 class TeleopScene:

@@ -56,8 +56,8 @@ def test_bad_input_raises_and_env_survives(env_id):
     env.close()
     with pytest.raises(ValueError):
         gym.make(env_id, physics={"dt": -1.0})
-    with pytest.raises(ValueError):
-        gym.make(env_id, render_mode="window")
+    with pytest.raises(ValueError), pytest.warns(UserWarning, match="render_mode='window'"):
+        gym.make(env_id, render_mode="window")  # gymnasium warns, the env refuses
 
 
 @pytest.mark.parametrize("env_id", ENV_IDS)

@@ -114,7 +114,9 @@ class ContactEnv(gym.Env):
         settings.validate()
         self.settings = settings
         self.metadata = dict(self.metadata)
-        if "human" in self.metadata["render_modes"] and display_problem() is not None:
+        # headless (no DISPLAY) the GUI is not offered; the X server itself is only probed for
+        # render_mode="human" (above), never by an env that does not open a window
+        if "human" in self.metadata["render_modes"] and display_problem(probe=False):
             self.metadata["render_modes"] = [
                 m for m in self.metadata["render_modes"] if m != "human"
             ]
@@ -295,7 +297,9 @@ class ContactEnv(gym.Env):
         obs = self._observe()
         unstable = (not self._sane(obs)) or self._penetration() > self.max_penetration
         if unstable:
-            obs = self._last_obs  # never leak NaN/inf: hold the last finite observation
+            # never leak NaN/inf: hold the last finite observation (a copy: the caller may
+            # keep the previous step's arrays)
+            obs = {k: np.array(v) for k, v in self._last_obs.items()}
             reward = -100.0
             terminated, truncated = True, False
         else:

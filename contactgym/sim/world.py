@@ -67,17 +67,21 @@ class DisplayError(RuntimeError):
     """``render_mode="human"`` (the PyBullet GUI) where no display can be opened."""
 
 
-def display_problem() -> str | None:
+def display_problem(probe: bool = True) -> str | None:
     """Why the PyBullet GUI cannot open a window here, or None when it can.
 
     On Linux the GUI is an X11 window: without a reachable X server pybullet's C code prints
     "cannot connect to X server" and ends the whole process (exit status 1, or a hang at exit
     once other threads run, e.g. after ``import torch``), so the server is probed first with
-    ``XOpenDisplay``. macOS and Windows open native windows.
+    ``XOpenDisplay`` (once per process and display). ``probe=False`` only checks that
+    ``DISPLAY`` is set (no connection). macOS and Windows open native windows.
     """
     if not sys.platform.startswith("linux"):
         return None
-    return _x11_problem(os.environ.get("DISPLAY", ""))
+    display = os.environ.get("DISPLAY", "")
+    if not probe and display:
+        return None
+    return _x11_problem(display)
 
 
 @functools.lru_cache(maxsize=8)
