@@ -276,3 +276,15 @@ def test_evaluate_quick_writes_results_matching_the_schema(tmp_path):
 def test_evaluate_rejects_unknown_env(tmp_path):
     with pytest.raises(SystemExit):
         evaluate.main(["--env", "contactgym/Nope-v0", "--out", str(tmp_path)])
+
+
+def test_tensorboard_logs_are_written(tmp_path):
+    """``--tensorboard`` works on an install with the rl extra (tensorboard is part of it)."""
+    pytest.importorskip("tensorboard")
+    argv = ["--env", "contactgym/CartesianRegulation-v0", "--algo", "ppo", "--timesteps", "64"]
+    argv += ["--env-kwargs", '{"duration": 0.05}', "--eval-episodes", "1", "--no-progress"]
+    argv += ["--hyperparams", '{"n_steps": 64, "batch_size": 32, "n_epochs": 1}']
+    argv += ["--tensorboard", "--out", str(tmp_path)]
+    assert train.main(argv) == 0
+    events = list((tmp_path / "tb").rglob("events.out.tfevents.*"))
+    assert events and all(f.stat().st_size > 0 for f in events)
