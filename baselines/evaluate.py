@@ -20,6 +20,9 @@ Episodes run one after the other by default; ``--workers N`` spreads them over N
 (one PyBullet client each), ``--ray`` over Ray tasks (one CPU each) on this machine or, with
 ``--address``, on a running Ray cluster (needs the ``distributed`` extra). Whatever the order in
 which episodes finish, ``results.json`` and ``results.md`` list them in the serial run's order.
+Ctrl-C stops the run at once (the episodes still running are dropped, the finished ones stay in
+``episodes.jsonl`` for ``--resume``). Progress: a bar on a terminal, else a plain line every
+10 % or 30 s on stdout (a log).
 
 The default is the quick set (a few minutes on a 2-core laptop); ``--full`` runs the complete
 reproductions. Runs are seeded: a second run with the same seeds gives the same numbers.
@@ -45,6 +48,7 @@ import gymnasium as gym
 import numpy as np
 
 import contactgym
+from baselines.progress import Progress
 from contactgym.registration import ENTRY_POINTS
 
 #: env id -> module with ``plot(runs, out_dir)`` (the paper-figure reproductions)
@@ -71,7 +75,8 @@ def cases_for(env_id: str, quick: bool) -> list[dict]:
 
 
 def run_episode(env_id: str, case: dict, seed: int):
-    """One seeded episode of a case's baseline; returns (metrics, episode_log, wall seconds)."""
+    """One seeded episode of a case's baseline; returns (metrics, the environment parameters
+    ``info["episode_params"]`` where the env draws some, episode_log, wall seconds)."""
     start = time.perf_counter()
     env = gym.make(env_id, **case.get("env_kwargs", {}))
     try:
@@ -84,7 +89,8 @@ def run_episode(env_id: str, case: dict, seed: int):
                 break
         log = getattr(env.unwrapped, "episode_log", None)
         log = {k: np.array(v) for k, v in log.items()} if log else {}
-        return info.get("episode_metrics", {}), log, time.perf_counter() - start
+        metrics, params = info.get("episode_metrics", {}), info.get("episode_params", {})
+        return metrics, params, log, time.perf_counter() - start
     finally:
         env.close()
 
@@ -279,26 +285,25 @@ def _ignore_sigint():
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
-def _processes(jobs, workers: int):
-    """Episodes over local processes, as they finish (forkserver: no PyBullet state is forked)."""
-    from concurrent.futures import ProcessPoolExecutor, as_completed
+def _indexed_episode(item):
+    i, job = item
+    return i, run_episode(*job)
 
+
+def _processes(jobs, workers: int):
+    """Episodes over local processes, as they finish (forkserver: no PyBullet state is forked).
+
+    Stopped early (Ctrl-C, an error), the pool's processes are terminated, not waited for.
+    """
     methods = multiprocessing.get_all_start_methods()
     context = multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
-    with ProcessPoolExecutor(workers, mp_context=context, initializer=_ignore_sigint) as pool:
-        futures = {pool.submit(run_episode, *job): i for i, job in enumerate(jobs)}
-        try:
-            for future in as_completed(futures):
-                yield futures[future], future.result()
-        finally:  # interrupted: drop the episodes that have not started
-            pool.shutdown(cancel_futures=True)
+    # leaving the block terminates the processes, whether their episodes have ended or not
+    with context.Pool(workers, initializer=_ignore_sigint) as pool:
+        yield from pool.imap_unordered(_indexed_episode, enumerate(jobs))
 
 
-def _ray_tasks(jobs, address: str | None):
-    """Episodes as Ray tasks (one CPU each), as they finish."""
-    from contactgym.integrations import init_ray
-
-    ray = init_ray(address)
+def _ray_tasks(jobs, ray):
+    """Episodes as Ray tasks (one CPU each) of the initialised ``ray``, as they finish."""
     task = ray.remote(num_cpus=1)(run_episode)
     pending = {task.remote(*job): i for i, job in enumerate(jobs)}
     try:
@@ -370,27 +375,6 @@ class _Store:
         return self.logs / f"{key}.npz"
 
 
-def _progress(total: int, initial: int):
-    try:
-        from tqdm import tqdm
-    except ImportError:  # the progress bar is optional
-
-        class tqdm:
-            def __init__(self, **_):
-                pass
-
-            def update(self, n=1):
-                pass
-
-            def set_postfix_str(self, text):
-                pass
-
-            def close(self):
-                pass
-
-    return tqdm(total=total, initial=initial, desc="evaluate", unit="episode", file=sys.stderr)
-
-
 def main(argv=None) -> int:
     args = parse_args(argv)
     out = Path(args.out)
@@ -413,34 +397,38 @@ def main(argv=None) -> int:
             from contactgym.integrations import init_ray
 
             try:
-                init_ray(args.address)
+                ray = init_ray(args.address)
             except ImportError as e:
                 print(f"error: {e}", file=sys.stderr)
                 return 2
-            finished = _ray_tasks(todo_jobs, args.address)
+            finished = _ray_tasks(todo_jobs, ray)
         elif args.workers > 1:
             finished = _processes(todo_jobs, args.workers)
         else:
             finished = _serial(todo_jobs)
-        bar = _progress(len(jobs), len(done))
+        progress = Progress("evaluate", len(jobs), "episodes", initial=len(done))
+        last = ""  # the episode that finished last, as progress shows it
+
+        def note():
+            return last
+
         try:
-            for i, (metrics, log, wall) in finished:
+            for i, (metrics, _, log, wall) in finished:
                 key, job = todo[i]
-                done[key] = store.add(key, job, metrics, log, wall)
-                record = done[key]
+                done[key] = record = store.add(key, job, metrics, log, wall)
                 name = record["env"].partition("/")[2]
-                bar.set_postfix_str(f"{name} {record['scenario']} {record['baseline']}")
-                bar.update()
+                last = f"{name} {record['scenario']} {record['baseline']}"
+                progress.update(len(done), note)
         except KeyboardInterrupt:
             finished.close()
-            bar.close()
+            progress.close()
             print(
                 f"\ninterrupted: {len(done)} of {len(jobs)} episodes are in "
                 f"{store.lines}; run again with --resume to finish",
                 file=sys.stderr,
             )
             return 130
-        bar.close()
+        progress.close(note)
 
     # every record goes through its JSON line, so a resumed run writes what a fresh one does
     records, runs = [], defaultdict(list)

@@ -2,6 +2,8 @@
 
 import json
 import os
+import re
+import shutil
 import signal
 import subprocess
 import sys
@@ -13,10 +15,11 @@ import pytest
 from baselines import evaluate
 
 REPO = Path(__file__).resolve().parents[1]
+IMPACT = "contactgym/Impact-v0"
 #: 8 short Impact-v0 episodes (quick set: 50 us control period, 0.05 s)
 CASES = [
     "--env",
-    "contactgym/Impact-v0",
+    IMPACT,
     "--scenario",
     "randomized: fixed",
     "randomized: mass_switching",
@@ -49,35 +52,89 @@ def test_workers_give_the_serial_results_in_the_serial_order(serial, tmp_path):
     assert len(lines) == EPISODES and len(list((tmp_path / "episodes").glob("*.npz"))) == EPISODES
 
 
-def test_killed_evaluation_resumes_to_the_uninterrupted_results(serial, tmp_path):
-    cmd = [sys.executable, "-m", "baselines.evaluate", *CASES, "--out", str(tmp_path)]
+def stop_after(cmd, lines: Path, episodes: int, sig) -> subprocess.CompletedProcess:
+    """Run ``cmd``, send it ``sig`` once ``lines`` holds ``episodes`` episodes; its exit."""
     env = {**os.environ, "PYTHONPATH": str(REPO)}
-    lines = tmp_path / "episodes.jsonl"
     proc = subprocess.Popen(
-        cmd, cwd=REPO, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE
+        cmd, cwd=REPO, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True
     )
     try:
         deadline = time.monotonic() + 120
-        while not (lines.exists() and lines.read_text().count("\n") >= 2):
-            assert proc.poll() is None, proc.stderr.read().decode()[-2000:]
+        while not (lines.exists() and lines.read_text().count("\n") >= episodes):
+            assert proc.poll() is None, proc.stderr.read()[-2000:]
             assert time.monotonic() < deadline
             time.sleep(0.02)
-        proc.send_signal(signal.SIGKILL)
+        proc.send_signal(sig)
+        _, err = proc.communicate(timeout=30)
     finally:
         proc.kill()
         proc.wait()
         proc.stderr.close()
-    done = lines.read_text().count("\n")
-    assert 2 <= done < EPISODES and not (tmp_path / "results.json").exists()
+    return subprocess.CompletedProcess(cmd, proc.returncode, None, err)
 
+
+def resume(cmd, serial: Path, out: Path) -> None:
+    """``cmd --resume`` runs only the missing episodes, to the uninterrupted results."""
+    done = (out / "episodes.jsonl").read_text().count("\n")
+    assert 2 <= done < EPISODES and not (out / "results.json").exists()
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
     resumed = subprocess.run(
         [*cmd, "--resume"], cwd=REPO, env=env, capture_output=True, text=True, timeout=300
     )
     assert resumed.returncode == 0, resumed.stderr[-2000:]
     assert f"resuming: {done} of {EPISODES} episodes already done" in resumed.stderr
-    assert results(tmp_path) == results(serial)
-    assert (tmp_path / "results.md").read_text() == (serial / "results.md").read_text()
-    assert lines.read_text().count("\n") == EPISODES  # the finished episodes did not run again
+    # stdout is a pipe (a log): plain progress lines from where the first run stopped, no bar
+    counts = re.findall(rf"^\[evaluate\] (\d+)/{EPISODES} episodes \(", resumed.stdout, re.M)
+    assert int(counts[0]) > done and counts[-1] == str(EPISODES) and "\r" not in resumed.stdout
+    assert results(out) == results(serial)
+    assert (out / "results.md").read_text() == (serial / "results.md").read_text()
+    # the finished episodes did not run again
+    assert (out / "episodes.jsonl").read_text().count("\n") == EPISODES
+
+
+def test_killed_evaluation_resumes_to_the_uninterrupted_results(serial, tmp_path):
+    cmd = [sys.executable, "-m", "baselines.evaluate", *CASES, "--out", str(tmp_path)]
+    stop_after(cmd, tmp_path / "episodes.jsonl", 2, signal.SIGKILL)
+    resume(cmd, serial, tmp_path)
+
+
+def test_interrupted_parallel_evaluation_stops_and_resumes_in_parallel(serial, tmp_path):
+    cmd = [sys.executable, "-m", "baselines.evaluate", *CASES, "--out", str(tmp_path)]
+    cmd += ["--workers", "2"]
+    stopped = stop_after(cmd, tmp_path / "episodes.jsonl", 2, signal.SIGINT)  # Ctrl-C
+    assert stopped.returncode == 130, stopped.stderr[-2000:]
+    assert "run again with --resume to finish" in stopped.stderr
+    assert "Traceback" not in stopped.stderr
+    resume(cmd, serial, tmp_path)
+
+
+def test_stopping_worker_processes_does_not_wait_for_their_episodes():
+    (case,) = [c for c in evaluate.cases_for(IMPACT, True) if "fig7a" in c["scenario"]]
+    # 10 s of simulated time at 50 us: far longer than the case's 0.05 s
+    long = {**case, "env_kwargs": {**case["env_kwargs"], "duration": 10.0}}
+    long["env_kwargs"]["max_episode_steps"] = -1
+    finished = evaluate._processes([(IMPACT, case, 0), (IMPACT, long, 0), (IMPACT, long, 1)], 2)
+    i, (metrics, *_) = next(finished)  # the short episode, while a long one runs beside it
+    assert i == 0 and metrics["peak_force_N"] > 0
+    start = time.monotonic()
+    finished.close()  # what Ctrl-C does to the loop over the finished episodes
+    assert time.monotonic() - start < 5
+
+
+def test_resume_after_a_half_written_line_runs_that_episode_again(serial, tmp_path, capsys):
+    out = tmp_path / "cut"
+    shutil.copytree(serial, out)
+    (out / "results.json").unlink()
+    jsonl = out / "episodes.jsonl"
+    lines = jsonl.read_text().splitlines(keepends=True)
+    jsonl.write_text("".join(lines[:-1]) + lines[-1][: len(lines[-1]) // 2])  # a kill mid-write
+    assert evaluate.main([*CASES, "--out", str(out), "--resume"]) == 0
+    assert f"resuming: {EPISODES - 1} of {EPISODES}" in capsys.readouterr().err
+    again = jsonl.read_text().splitlines(keepends=True)
+    assert again[:-1] == lines[:-1] and len(again) == EPISODES
+    assert json.loads(again[-1])["key"] == json.loads(lines[-1])["key"]  # ran again, whole
+    assert results(out) == results(serial)
+    assert (out / "results.md").read_text() == (serial / "results.md").read_text()
 
 
 def test_resume_of_a_finished_run_runs_nothing(serial, tmp_path, capsys, monkeypatch):
@@ -96,14 +153,12 @@ def test_resume_of_a_finished_run_runs_nothing(serial, tmp_path, capsys, monkeyp
 
 
 def test_a_changed_case_is_not_taken_from_an_earlier_run():
-    (case,) = [
-        c for c in evaluate.cases_for("contactgym/Impact-v0", True) if "fig7a" in c["scenario"]
-    ]
+    (case,) = [c for c in evaluate.cases_for(IMPACT, True) if "fig7a" in c["scenario"]]
     changed = {**case, "env_kwargs": {**case["env_kwargs"], "duration": 0.01}}
-    key = evaluate.job_key("contactgym/Impact-v0", case, 0)
-    assert key == evaluate.job_key("contactgym/Impact-v0", dict(case), 0)
-    assert key != evaluate.job_key("contactgym/Impact-v0", changed, 0)
-    assert key != evaluate.job_key("contactgym/Impact-v0", case, 1)
+    key = evaluate.job_key(IMPACT, case, 0)
+    assert key == evaluate.job_key(IMPACT, dict(case), 0)
+    assert key != evaluate.job_key(IMPACT, changed, 0)
+    assert key != evaluate.job_key(IMPACT, case, 1)
 
 
 @pytest.mark.parametrize(
