@@ -10,7 +10,7 @@ CONFIG is YAML (examples in ``baselines/sweeps/``)::
 
     metric: peak_force_N          # what the trials report that ranks them
     mode: min                     # min | max
-    num_samples: 1                # repeats of the grid; random spaces are drawn anew each time
+    num_samples: 1                # repeats of the grid (see below)
     max_concurrent: 2             # trials at once (default: as many as the CPUs allow)
     columns: [settling_time_ms]   # metrics sweep.md shows next to the metric (sweep.csv: all)
     scheduler:                    # optional, train trials: stop poor trials early
@@ -32,14 +32,23 @@ default none), ``baseline`` (the one ``gains`` drives), ``wrapper_kwargs``, ``en
 named after an algorithm holds that algorithm's own), ``timesteps``, ``seed``, ``eval_episodes``
 (default 5), ``eval_freq`` (timesteps between the evaluations reported to Tune while training,
 default a quarter of the run), ``compare`` (analytic baselines of the final evaluation). Every
-report carries ``timesteps`` and the agent's metrics averaged over the evaluation episodes; the
-final one also ``analytic.<baseline>.<metric>``.
+report carries ``timesteps`` and the agent's metrics averaged over ``eval_episodes`` episodes
+(environment parameters, such as Impact-v0's ``K_e``, left out); the final one also
+``analytic.<baseline>.<metric>``. The final evaluation is ``baselines.train``'s, on its held-out
+seeds 10000, 10001, ...; the evaluations while training (what a scheduler stops trials on) run
+the same env on seeds of their own, ``PERIODIC_EVAL_SEED`` (20000), 20001, ...
 
 ``kind: evaluate`` keys: ``env``, ``baseline`` or ``agent`` (a ``baselines.train`` output
 folder), ``scenario`` (a case of the env's ``evaluation_cases``: its reset options, gains, env
 kwargs and seeds are the defaults), ``env_kwargs`` (over the case's), ``reset_options``,
 ``gains``, ``seeds`` (a list) or ``seed``. Reported: the metrics averaged over the seeds (flags:
-the fraction set; where a value is not finite, the median).
+the fraction set; where a value is not finite, the median), environment parameters left out
+(each episode's are in the trial's ``episodes.json``).
+
+``num_samples`` repeats the grid, drawing the random spaces anew each time. Where a train trial's
+``seed`` is not a search space, the repeats would train alike: repeat ``i`` trains with seed
+``seed + i`` instead (``seed`` defaults to 0), and the tables show the seed as a swept column.
+Evaluate trials are deterministic: their repeats differ only through random spaces.
 
 Writes to DIR (default ``runs/sweep/<CONFIG name>``): ``sweep.yml`` (the config), ``trials/``
 (Ray Tune's records, a folder per trial with its outputs), ``sweep.csv`` and ``sweep.md`` (one row
@@ -63,18 +72,16 @@ import math
 import os
 import re
 import sys
+import textwrap
 import time
-from contextlib import contextmanager
 from pathlib import Path
 
-import gymnasium as gym
 import yaml
 
 import contactgym
 from baselines import evaluate, train
 from baselines.evaluate import from_jsonable, jsonable
 from baselines.train import ALGOS
-from contactgym.wrappers import FixedResetOptions
 
 SPACES = ("grid", "choice", "uniform", "loguniform", "randint")
 TOP_KEYS = ("metric", "mode", "num_samples", "max_concurrent", "columns", "scheduler", "trial")
@@ -87,7 +94,13 @@ TRIAL_KEYS = {
         "kind env baseline agent scenario env_kwargs reset_options gains seeds seed".split()
     ),
 }
-EVAL_SEED = 10_000  # first seed of baselines.train's final evaluation (its agent's test set)
+#: a train trial's keys that are ``baselines.train.run`` options of the same name
+TRAIN_OPTIONS = tuple(
+    "env algo baseline wrapper_kwargs env_kwargs reset_options timesteps seed eval_episodes "
+    "compare".split()
+)
+#: first seed of the evaluations while training (the final one's are train.EVAL_SEED, ...)
+PERIODIC_EVAL_SEED = 20_000
 
 
 class SweepConfigError(ValueError):
@@ -303,6 +316,20 @@ def make_scheduler(config: dict):
         raise SweepConfigError(f"scheduler: {e}") from None
 
 
+def tune_space(config: dict) -> tuple[dict, int]:
+    """The trial config Tune samples and its number of samples.
+
+    Repeats (``num_samples`` > 1) of a train trial whose ``seed`` is not a search space become
+    a grid over ``seed``, ``seed + 1``, ... (one sample each), so they train differently; random
+    spaces are still drawn anew for each.
+    """
+    trial, samples = config["trial"], config.get("num_samples", 1)
+    if trial["kind"] != "train" or samples == 1 or "seed" in find_spaces(trial):
+        return trial, samples
+    first = trial.get("seed", 0)
+    return {**trial, "seed": {"grid": [first + i for i in range(samples)]}}, 1
+
+
 def count_trials(config: dict) -> int:
     grids = [len(arg) for kind, arg in find_spaces(config["trial"]).values() if kind == "grid"]
     return config.get("num_samples", 1) * math.prod(grids)
@@ -338,16 +365,9 @@ def evaluation_case(config: dict) -> dict:
     }
 
 
-def agent_env(env_id, env_kwargs, reset_options, wrapper, baseline, wrapper_kwargs):
-    """The env a ``baselines.train`` agent acts in (what its final evaluation builds)."""
-    env = gym.make(env_id, **(env_kwargs or {}))
-    if reset_options:
-        env = FixedResetOptions(env, reset_options)
-    return train.wrap(env, wrapper, baseline, wrapper_kwargs)
-
-
-def agent_episodes(agent_dir: str, env_id: str, case: dict, seeds: list[int]) -> list[dict]:
-    """Episode metrics of a trained agent (a ``baselines.train`` output folder) on a case."""
+def agent_episodes(agent_dir: str, env_id: str, case: dict, seeds: list[int]) -> list:
+    """``(episode_metrics, episode_params)`` of a trained agent (a ``baselines.train`` output
+    folder) on a case, one per seed."""
     import stable_baselines3 as sb3
 
     agent_dir = Path(agent_dir)
@@ -355,7 +375,7 @@ def agent_episodes(agent_dir: str, env_id: str, case: dict, seeds: list[int]) ->
     if run["env"] != env_id:
         raise ValueError(f"agent {agent_dir} was trained on {run['env']}, not {env_id}")
     model = getattr(sb3, run["algo"].upper()).load(agent_dir / "model.zip", device="cpu")
-    env = agent_env(
+    env = train.make_env(
         env_id,
         case["env_kwargs"],
         case["reset_options"],
@@ -370,16 +390,10 @@ def agent_episodes(agent_dir: str, env_id: str, case: dict, seeds: list[int]) ->
         stats = VecNormalize.load(str(agent_dir / "vecnormalize.pkl"), DummyVecEnv([lambda: env]))
         normalize = stats.normalize_obs
     try:
-        return [train.episode_metrics(env, _act(model, normalize), s) for s in seeds]
+        act = train.agent_act(model, normalize)
+        return [train.run_episode(env, act, s) for s in seeds]
     finally:
         env.close()
-
-
-def _act(model, normalize=None):
-    def act(obs):
-        return model.predict(normalize(obs) if normalize else obs, deterministic=True)[0]
-
-    return act
 
 
 def evaluate_trial(config: dict, trial_dir: Path) -> dict:
@@ -389,65 +403,44 @@ def evaluate_trial(config: dict, trial_dir: Path) -> dict:
     if "agent" in config:
         runs = agent_episodes(config["agent"], env_id, case, case["seeds"])
     else:
-        runs = [evaluate.run_episode(env_id, case, s)[0] for s in case["seeds"]]
-    episodes = [{"seed": s, "metrics": m} for s, m in zip(case["seeds"], runs, strict=True)]
+        runs = [evaluate.run_episode(env_id, case, s)[:2] for s in case["seeds"]]
+    episodes = [
+        {"seed": s, "metrics": m, "episode_params": params}
+        for s, (m, params) in zip(case["seeds"], runs, strict=True)
+    ]
     (trial_dir / "episodes.json").write_text(json.dumps(jsonable(episodes), indent=1))
-    return {**train.summarise(runs), "episodes": len(runs)}
+    return {**train.score(runs), "episodes": len(runs)}
 
 
-def train_argv(config: dict, out: Path) -> list[str]:
-    """``baselines.train`` arguments of a train trial."""
-    algo = config["algo"]
+def train_config(config: dict, out: Path) -> dict:
+    """The :func:`baselines.train.run` config of a train trial writing to ``out``: its options,
+    wrapper none unless it names one, and its ``hyperparams`` with the trial algorithm's own
+    keys over the shared ones (the other algorithms' left out)."""
     hyperparams = dict(config.get("hyperparams") or {})
     own = {a: hyperparams.pop(a, None) or {} for a in ALGOS}
-    argv = ["--env", config["env"], "--algo", algo, "--out", str(out), "--no-progress"]
-    argv += ["--wrapper", config.get("wrapper", "none"), "--seed", str(config.get("seed", 0))]
-    argv += ["--eval-episodes", str(config.get("eval_episodes", 5))]
-    if config.get("baseline"):
-        argv += ["--baseline", config["baseline"]]
-    if config.get("timesteps"):
-        argv += ["--timesteps", str(config["timesteps"])]
-    for key in ("env_kwargs", "reset_options", "wrapper_kwargs"):
-        argv += ["--" + key.replace("_", "-"), json.dumps(jsonable(config.get(key) or {}))]
-    argv += ["--hyperparams", json.dumps(jsonable({**hyperparams, **own[algo]}))]
-    if "compare" in config:
-        argv += ["--compare", *config["compare"]]
-    return argv
+    return {
+        **{k: config[k] for k in TRAIN_OPTIONS if config.get(k) is not None},
+        "wrapper": config.get("wrapper", "none"),
+        "hyperparams": {**hyperparams, **own[config["algo"]]},
+        "out": str(out),
+        "progress": "none",
+    }
 
 
-@contextmanager
-def extra_sb3_callback(extra):
-    """Add ``extra`` to every stable-baselines3 ``learn()`` call made inside the block.
+def periodic_evaluation(setup: train.Setup, eval_freq: int | None, report):
+    """An SB3 callback that evaluates the agent every ``eval_freq`` timesteps (None: a quarter
+    of the run) and reports its metrics and the timesteps.
 
-    ``baselines.train.main`` takes no callbacks; every SB3 algorithm turns its ``callback``
-    argument into one callback in ``BaseAlgorithm._init_callback``, so the extra one joins there.
-    """
-    from stable_baselines3.common.base_class import BaseAlgorithm
-
-    original = BaseAlgorithm._init_callback
-
-    def init_callback(self, callback=None, progress_bar=False):
-        callbacks = callback if isinstance(callback, list) else [callback] if callback else []
-        return original(self, [*callbacks, extra], progress_bar)
-
-    BaseAlgorithm._init_callback = init_callback
-    try:
-        yield
-    finally:
-        BaseAlgorithm._init_callback = original
-
-
-def periodic_evaluation(config: dict, report):
-    """An SB3 callback that evaluates the agent every ``eval_freq`` timesteps and reports it.
-
-    The episodes are those of the final evaluation (its seeds and env), so the last report and
-    the final result measure the same thing.
+    The episodes are those of the run's final evaluation (the env, wrapper and kwargs that
+    :func:`baselines.train.resolve` made of the trial) on seeds of their own,
+    ``PERIODIC_EVAL_SEED`` + i: what a scheduler selects on is never the final evaluation's
+    held-out episodes.
     """
     from stable_baselines3.common.callbacks import BaseCallback
 
-    total = config.get("timesteps")
-    every = config.get("eval_freq") or max(1, (total or 10_000) // 4)
-    seeds = [EVAL_SEED + i for i in range(config.get("eval_episodes", 5))]
+    total = setup.timesteps
+    every = eval_freq or max(1, total // 4)
+    seeds = [PERIODIC_EVAL_SEED + i for i in range(setup.args.eval_episodes)]
 
     class PeriodicEvaluation(BaseCallback):
         def __init__(self):
@@ -459,23 +452,17 @@ def periodic_evaluation(config: dict, report):
                 return True
             while self.next <= self.num_timesteps:
                 self.next += every
-            if total is None or self.num_timesteps < total:  # the final evaluation comes next
+            if self.num_timesteps < total:  # the final evaluation comes next
                 report({**self.evaluate(), "timesteps": self.num_timesteps})
             return True
 
         def evaluate(self) -> dict:
             if self.env is None:
-                self.env = agent_env(
-                    config["env"],
-                    config.get("env_kwargs"),
-                    config.get("reset_options"),
-                    config.get("wrapper", "none"),
-                    config.get("baseline"),
-                    config.get("wrapper_kwargs"),
-                )
+                self.env = setup.make_env()
             vec_normalize = self.model.get_vec_normalize_env()
-            act = _act(self.model, vec_normalize.normalize_obs if vec_normalize else None)
-            return train.summarise([train.episode_metrics(self.env, act, s) for s in seeds])
+            normalize = vec_normalize.normalize_obs if vec_normalize else None
+            act = train.agent_act(self.model, normalize)
+            return train.score([train.run_episode(self.env, act, s) for s in seeds])
 
         def _on_training_end(self) -> None:
             if self.env is not None:
@@ -485,14 +472,11 @@ def periodic_evaluation(config: dict, report):
 
 
 def train_trial(config: dict, trial_dir: Path, report) -> dict:
-    """``baselines.train`` with evaluations reported while it trains; its final evaluation."""
-    out = trial_dir / "train"
-    with extra_sb3_callback(periodic_evaluation(config, report)):
-        try:
-            train.main(train_argv(config, out))
-        except SystemExit as e:  # its argument checks; the message went to the trial's log
-            raise RuntimeError(f"baselines.train stopped: exit status {e.code}") from None
-    result = from_jsonable(json.loads((out / "eval.json").read_text()))
+    """``baselines.train.run`` with evaluations reported while it trains; its final evaluation."""
+    setup = train.resolve(train_config(config, trial_dir / "train"))
+    result = train.run(
+        setup, callbacks=[periodic_evaluation(setup, config.get("eval_freq"), report)]
+    )
     return {
         **result["agent"],
         "analytic": result["analytic"],
@@ -712,10 +696,26 @@ def plot(rows, out: Path, config: dict, spaces: dict) -> Path | None:
     return path
 
 
+def _keys_help() -> str:
+    """The config keys, for ``--help`` (their meanings: the module docstring)."""
+    lines = [
+        ("config keys: ", TOP_KEYS),
+        ("trial keys, kind train: ", TRIAL_KEYS["train"]),
+        ("trial keys, kind evaluate: ", TRIAL_KEYS["evaluate"]),
+        ("search spaces (any trial value): ", [f"{{{s}: [...]}}" for s in SPACES]),
+    ]
+    text = [
+        textwrap.fill(head + ", ".join(keys), 88, subsequent_indent="    ") for head, keys in lines
+    ]
+    return "\n".join(text + ["what each key means: python -m pydoc baselines.sweep"])
+
+
 def parse_args(argv):
     p = argparse.ArgumentParser(
         description="Run a sweep of training or evaluation trials on Ray Tune "
-        "(local by default, or on a running Ray cluster)."
+        "(local by default, or on a running Ray cluster).",
+        epilog=_keys_help(),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("config", help="sweep config (YAML; examples in baselines/sweeps/)")
     p.add_argument("--address", default=None, help="HOST:PORT of a running Ray cluster's head")
@@ -767,16 +767,17 @@ def make_tuner(config: dict, out: Path, resume: bool):
         return tune.Tuner.restore(
             str(out / "trials"), trainable, resume_unfinished=True, restart_errored=True
         )
-    progress = _progress_callback(config["metric"], list(find_spaces(config["trial"])), config)
+    trial, samples = tune_space(config)
+    progress = _progress_callback(config["metric"], list(find_spaces(trial)), config)
     # Tune's JSON and CSV records without its TensorBoard files (and their NaN warnings)
     loggers = [JsonLoggerCallback(), CSVLoggerCallback()]
     return tune.Tuner(
         trainable,
-        param_space=to_tune(config["trial"]),
+        param_space=to_tune(trial),
         tune_config=tune.TuneConfig(
             metric=config["metric"],
             mode=config["mode"],
-            num_samples=config.get("num_samples", 1),
+            num_samples=samples,
             max_concurrent_trials=config.get("max_concurrent"),
             scheduler=make_scheduler(config),
             trial_dirname_creator=_trial_dirname,
@@ -816,7 +817,7 @@ def main(argv=None) -> int:
         print(f"{total} trials, {at_once} at once, on {where} ({cpus} CPUs) -> {out}", flush=True)
     results = make_tuner(config, out, args.resume).fit()
 
-    spaces = find_spaces(config["trial"])
+    spaces = find_spaces(tune_space(config)[0])
     rows = result_rows(results, metric, list(spaces))
     best = best_row(rows, metric, config["mode"])
     write_tables(rows, out, config, list(spaces), best)

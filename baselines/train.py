@@ -15,14 +15,17 @@ metrics next to the analytic baselines' on the same seeds and reset options (the
 ``baselines.evaluate``; the environment parameters of each evaluation episode, such as
 Impact-v0's drawn wall, apart under ``episode_params``).
 
-Progress of both phases, training and the final evaluation: a tqdm bar when stdout is a
-terminal, otherwise a line on stdout every 10 % or 30 s (steps or episodes, elapsed time, ETA,
-the recent episode reward), so logs show it.
+The final evaluation resets with the seeds ``EVAL_SEED`` (10000), 10001, ...: held-out
+episodes, the same for every run. Progress of both phases, training and the final evaluation: a
+tqdm bar when stdout is a terminal, otherwise a line on stdout every 10 % or 30 s (steps or
+episodes, elapsed time, ETA, the recent episode reward), so logs show it.
 
-From Python, ``run(config)`` trains and evaluates from a dict of the command's options
-(``{"env": ..., "algo": ..., "timesteps": ..., "env_kwargs": {...}}``, names as the
-attributes of :func:`parse_args`'s result) or from that namespace, and returns the ``eval.json``
-record; ``main(argv)`` is the command line.
+From Python, ``run(config, callbacks=[...])`` trains and evaluates from a dict of the command's
+options (``{"env": ..., "algo": ..., "timesteps": ..., "env_kwargs": {...}}``, names as the
+attributes of :func:`parse_args`'s result), from that namespace or from the :class:`Setup`
+that :func:`resolve` makes of either (the hyperparameter file's entry applied: the wrapper, its
+kwargs, the baseline, the timesteps), with extra stable-baselines3 callbacks for training, and
+returns the ``eval.json`` record; ``main(argv)`` is the command line.
 
 Needs the ``rl`` extra (stable-baselines3, torch, tensorboard).
 """
@@ -32,9 +35,8 @@ from __future__ import annotations
 import argparse
 import ast
 import json
-import sys
-import time
 from collections.abc import Mapping
+from dataclasses import dataclass
 from pathlib import Path
 
 import gymnasium as gym
@@ -43,6 +45,7 @@ import yaml
 
 import contactgym
 from baselines.evaluate import jsonable
+from baselines.progress import PROGRESS, Progress
 from contactgym.wrappers import FixedResetOptions, GainSchedule, ImpedanceSwitch
 
 HYPERPARAMS = Path(__file__).resolve().parent / "hyperparams"
@@ -58,7 +61,8 @@ ZOO_KEYS = (
     "vec_env_wrapper",
     "env_kwargs",
 )
-PROGRESS = ("auto", "bar", "lines", "none")
+#: first seed of the final evaluation: the agent's held-out episodes are EVAL_SEED, EVAL_SEED + 1..
+EVAL_SEED = 10_000
 #: options given as JSON on the command line (dicts in ``run``'s config)
 JSON_OPTIONS = ("reset_options", "env_kwargs", "hyperparams", "wrapper_kwargs")
 
@@ -107,117 +111,36 @@ def wrap(env, wrapper: str, baseline: str | None, wrapper_kwargs: dict | None = 
     if wrapper == "none":
         return env
     if wrapper == "gains":
-        if baseline is None:
-            raise SystemExit("--wrapper gains needs --baseline NAME")
         return GainSchedule(env, baseline, **kwargs)
     if wrapper == "impedance":
         return ImpedanceSwitch(env, **kwargs)
-    raise SystemExit(f"unknown wrapper {wrapper!r}")
+    raise ValueError(f"unknown wrapper {wrapper!r}; expected none, gains or impedance")
 
 
-def make_env_fn(
-    env_id, wrapper, baseline, reset_options, env_kwargs, monitor_file=None, wrapper_kwargs=None
+def make_env(
+    env_id: str,
+    env_kwargs: dict | None = None,
+    reset_options: dict | None = None,
+    wrapper: str = "none",
+    baseline: str | None = None,
+    wrapper_kwargs: dict | None = None,
 ):
-    def _make():
-        from stable_baselines3.common.monitor import Monitor
-
-        env = gym.make(env_id, **(env_kwargs or {}))
-        if reset_options:
-            env = FixedResetOptions(env, reset_options)
-        env = wrap(env, wrapper, baseline, wrapper_kwargs)
-        return Monitor(env, monitor_file, info_keywords=())
-
-    return _make
+    """The env an agent acts in: ``gymnasium.make(env_id, **env_kwargs)``, every reset with
+    ``reset_options``, inside ``wrapper`` (none | gains | impedance; gains drives ``baseline``)."""
+    env = gym.make(env_id, **(env_kwargs or {}))
+    if reset_options:
+        env = FixedResetOptions(env, reset_options)
+    return wrap(env, wrapper, baseline, wrapper_kwargs)
 
 
-# ----------------------------------------------------------------------------------- progress
-def _clock(seconds: float) -> str:
-    m, s = divmod(int(round(seconds)), 60)
-    h, m = divmod(m, 60)
-    return f"{h}:{m:02d}:{s:02d}" if h else f"{m}:{s:02d}"
+def agent_act(model, normalize=None):
+    """The deterministic action of the stable-baselines3 ``model`` for an observation;
+    ``normalize`` (a ``VecNormalize``'s ``normalize_obs``) is applied to it first."""
 
+    def act(obs):
+        return model.predict(normalize(obs) if normalize else obs, deterministic=True)[0]
 
-class Progress:
-    """Progress of one phase towards ``total`` units.
-
-    ``mode`` "bar": a tqdm bar on stderr; "lines": a plain line on stdout whenever another
-    ``every_pct`` % is done or ``every_s`` seconds have passed, and one at the end; "none":
-    nothing; "auto": "bar" when stdout is a terminal, else "lines". :meth:`update` takes the
-    absolute amount done (``fractional``: shown to 0.1) and an optional callable giving a note
-    (called only when shown).
-    """
-
-    def __init__(
-        self,
-        phase: str,
-        total: int,
-        unit: str,
-        mode: str = "auto",
-        fractional: bool = False,
-        every_pct: float = 10.0,
-        every_s: float = 30.0,
-    ):
-        if mode not in PROGRESS:
-            raise ValueError(f"progress mode must be one of {PROGRESS}, got {mode!r}")
-        if mode == "auto":
-            mode = "bar" if sys.stdout.isatty() else "lines"
-        self.phase, self.total, self.unit = phase, total, unit
-        self.fmt = (lambda n: f"{n:.1f}".removesuffix(".0")) if fractional else "{:,}".format
-        self.every, self.every_s = total * every_pct / 100.0, every_s
-        self.start = self._last_t = time.perf_counter()
-        self.done = self._last_done = 0
-        self._bar = None
-        if mode == "bar":
-            try:
-                from tqdm import tqdm
-            except ImportError:  # no tqdm: fall back on lines
-                mode = "lines"
-            else:
-                fmt = "{l_bar}{bar}| {n:.1f}/{total} [{elapsed}<{remaining}{postfix}]"
-                self._bar = tqdm(
-                    total=total,
-                    desc=phase,
-                    unit=unit,
-                    dynamic_ncols=True,
-                    bar_format=fmt if fractional else None,
-                )
-        self.mode = mode
-
-    def update(self, done, note=None) -> None:
-        done = min(done, self.total)
-        if self._bar is not None:
-            self._bar.update(done - self.done)
-            now = time.perf_counter()
-            if note is not None and now - self._last_t >= 1.0:
-                self._bar.set_postfix_str(note(), refresh=False)
-                self._last_t = now
-        elif self.mode == "lines":
-            now = time.perf_counter()
-            if done - self._last_done >= self.every or now - self._last_t >= self.every_s:
-                self._line(done, now, note)
-        self.done = done
-
-    def _line(self, done, now, note) -> None:
-        elapsed = now - self.start
-        pct = 100.0 * done / self.total if self.total else 100.0
-        eta = elapsed * (self.total - done) / done if done > 0 else float("nan")
-        text = (
-            f"[{self.phase}] {self.fmt(done)}/{self.fmt(self.total)} {self.unit} ({pct:.0f}%), "
-            f"elapsed {_clock(elapsed)}, ETA {_clock(eta) if np.isfinite(eta) else '?'}"
-        )
-        print(text + (f", {note()}" if note is not None else ""), flush=True)
-        self._last_done, self._last_t = done, now
-
-    def close(self, note=None) -> float:
-        """Finish the phase; returns its wall time in seconds."""
-        now = time.perf_counter()
-        if self._bar is not None:
-            if note is not None:
-                self._bar.set_postfix_str(note(), refresh=False)
-            self._bar.close()
-        elif self.mode == "lines" and self.done != self._last_done:
-            self._line(self.done, now, note)
-        return now - self.start
+    return act
 
 
 def _training_callback(progress: Progress):
@@ -240,7 +163,7 @@ def _training_callback(progress: Progress):
 
 
 # --------------------------------------------------------------------------------- evaluation
-def _run_episode(env, act, seed: int, on_reset=None, tick=None) -> tuple[dict, dict]:
+def run_episode(env, act, seed: int, on_reset=None, tick=None) -> tuple[dict, dict]:
     """One seeded episode: (episode_metrics, episode_params). ``on_reset(seed)`` runs after the
     reset (a baseline's own reset); ``tick(fraction)`` gets the episode's progress each step."""
     obs, _ = env.reset(seed=seed)
@@ -254,11 +177,6 @@ def _run_episode(env, act, seed: int, on_reset=None, tick=None) -> tuple[dict, d
             return info.get("episode_metrics", {}), info.get("episode_params", {})
         if length:
             tick(base.episode_step / length)
-
-
-def episode_metrics(env, act, seed: int) -> dict:
-    """The episode metrics of one seeded episode of ``act`` on ``env``."""
-    return _run_episode(env, act, seed)[0]
 
 
 def summarise(runs: list[dict], exclude=()) -> dict:
@@ -276,14 +194,23 @@ def summarise(runs: list[dict], exclude=()) -> dict:
     return out
 
 
-def _evaluate(args, wrapper, baseline, wrapper_kwargs, model, obs_filter, seeds) -> dict:
-    """The agent and the analytic baselines on the same seeds and options, with progress."""
+def score(episodes: list[tuple[dict, dict]]) -> dict:
+    """:func:`summarise` of ``(episode_metrics, episode_params)`` pairs (what
+    :func:`run_episode` returns): the metrics without the environment parameters (Impact-v0's
+    metrics carry copies of its wall's ``K_e``, ``B_e``, ``v0``)."""
+    return summarise([m for m, _ in episodes], {k for _, p in episodes for k in p})
+
+
+def _evaluate(setup: Setup, act, seeds: list[int]) -> dict:
+    """The agent (``act``) and the analytic baselines on the same seeds and options, with
+    progress."""
+    args = setup.args
     if args.compare is not None:
         compare = list(args.compare)
-    elif wrapper == "impedance":
+    elif setup.wrapper == "impedance":
         compare = ["fixed", "mass_switching"]
     else:
-        compare = [baseline or contactgym.list_baselines(args.env)[0]]
+        compare = [setup.baseline or contactgym.list_baselines(args.env)[0]]
     total = len(seeds) * (1 + len(compare))
     progress = Progress("evaluate", total, "episodes", args.progress, fractional=True)
     state = {"done": 0, "now": ""}  # episodes done, the episode running
@@ -294,18 +221,9 @@ def _evaluate(args, wrapper, baseline, wrapper_kwargs, model, obs_filter, seeds)
     def tick(fraction):
         progress.update(state["done"] + min(fraction, 1.0), note)
 
-    def make(wrapped: bool):
-        env = gym.make(args.env, **args.env_kwargs)
-        if args.reset_options:
-            env = FixedResetOptions(env, args.reset_options)
-        return wrap(env, wrapper, baseline, wrapper_kwargs) if wrapped else env
-
-    def act(obs):
-        return model.predict(obs_filter(obs), deterministic=True)[0]
-
-    episodes, params, longest = {}, [], 0
+    episodes, longest = {}, 0
     for name in ["agent", *compare]:
-        env = make(wrapped=name == "agent")
+        env = setup.make_env(wrapped=name == "agent")
         if name == "agent":
             policy, on_reset = act, None
         else:
@@ -314,23 +232,19 @@ def _evaluate(args, wrapper, baseline, wrapper_kwargs, model, obs_filter, seeds)
         runs = []
         for seed in seeds:
             state["now"] = f"{name}, seed {seed}"
-            metrics, p = _run_episode(env, policy, seed, on_reset, tick)
-            runs.append(metrics)
-            if name == "agent":
-                params.append(p)
+            runs.append(run_episode(env, policy, seed, on_reset, tick))
             longest = max(longest, env.unwrapped.episode_length() or 0)
             state["done"] += 1
             progress.update(state["done"], note)
         env.close()
         episodes[name] = runs
     wall = progress.close()
-    exclude = {k for p in params for k in p}  # environment parameters, not metrics
     agent = episodes.pop("agent")
     return {
-        "agent": summarise(agent, exclude),
-        "agent_episodes": agent,
-        "analytic": {n: summarise(r, exclude) for n, r in episodes.items()},
-        "episode_params": params,
+        "agent": score(agent),
+        "agent_episodes": [m for m, _ in agent],
+        "analytic": {n: score(r) for n, r in episodes.items()},
+        "episode_params": [p for _, p in agent],
         "eval_episode_steps": longest,
         "eval_wall_s": wall,
     }
@@ -346,7 +260,9 @@ def plot_curve(out: Path) -> str | None:
     for f in sorted(out.glob("monitor*.csv")):
         lines = f.read_text().splitlines()[2:]
         rows += [tuple(float(x) for x in ln.split(",")[:3]) for ln in lines if ln]
-    if not rows:
+    path = out / "training_curve.png"
+    if not rows:  # no episode finished: no curve (nor an earlier run's)
+        path.unlink(missing_ok=True)
         return None
     rows.sort(key=lambda r: r[2])
     r, length, t = np.array(rows).T
@@ -360,7 +276,6 @@ def plot_curve(out: Path) -> str | None:
     ax.set_ylabel("return")
     ax.legend()
     fig.tight_layout()
-    path = out / "training_curve.png"
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return str(path)
@@ -465,19 +380,68 @@ def config_args(config: Mapping) -> argparse.Namespace:
 
 
 # ---------------------------------------------------------------------------------------- run
-def run(config) -> dict:
+@dataclass(frozen=True)
+class Setup:
+    """A run's options (``args``, as :func:`parse_args` returns them) with the hyperparameter
+    file's entry applied: what :func:`run` trains and evaluates. ``params``: the file's entry
+    with ``--hyperparams`` over it; ``wrapper``, ``wrapper_kwargs``, ``baseline`` and
+    ``timesteps``: the options', else the entry's."""
+
+    args: argparse.Namespace
+    params: dict
+    timesteps: int
+    wrapper: str
+    wrapper_kwargs: dict
+    baseline: str | None
+
+    def make_env(self, wrapped: bool = True):
+        """The run's env (its env kwargs and reset options); ``wrapped``: inside the run's
+        wrapper, the env the agent acts in (else the bare env an analytic baseline drives)."""
+        a = self.args
+        if not wrapped:
+            return make_env(a.env, a.env_kwargs, a.reset_options)
+        return make_env(
+            a.env, a.env_kwargs, a.reset_options, self.wrapper, self.baseline, self.wrapper_kwargs
+        )
+
+
+def resolve(config) -> Setup:
+    """``config`` (the namespace :func:`parse_args` returns, or a dict of the same options, see
+    :func:`config_args`) with its hyperparameter file's entry applied. Raises ``ValueError``
+    where the options or the entry cannot make a run (a gains wrapper without a baseline)."""
+    args = config if isinstance(config, argparse.Namespace) else config_args(config)
+    params = load_hyperparams(args.algo, args.env, args.hyperparams)
+    wrapper, wrapper_kwargs = file_wrapper(params.get("env_wrapper"))
+    if args.wrapper not in (None, wrapper):  # another wrapper than the file's: not its kwargs
+        wrapper, wrapper_kwargs = args.wrapper, {}
+    wrapper_kwargs.update(args.wrapper_kwargs)
+    file_baseline = wrapper_kwargs.pop("baseline", None)  # never also passed as a kwarg
+    baseline = args.baseline or file_baseline or params.get("baseline")
+    if wrapper == "gains" and baseline is None:
+        raise ValueError("--wrapper gains needs --baseline NAME (the law whose gains it sets)")
+    timesteps = args.timesteps or int(params.get("n_timesteps", 10_000))
+    return Setup(args, params, timesteps, wrapper, wrapper_kwargs, baseline)
+
+
+def run(config, callbacks=()) -> dict:
     """One training run and its final evaluation; returns the ``eval.json`` record.
 
-    ``config``: the namespace :func:`parse_args` returns, or a dict of the same options (see
-    :func:`config_args`). Everything is written to ``config["out"]`` as by the command.
+    Args:
+        config: the namespace :func:`parse_args` returns, a dict of the same options (see
+            :func:`config_args`), or the :class:`Setup` :func:`resolve` makes of either.
+            Everything is written to its ``out`` folder as by the command.
+        callbacks: more stable-baselines3 callbacks (``BaseCallback`` instances) for training,
+            called after the run's own (checkpoints, progress).
     """
-    args = config if isinstance(config, argparse.Namespace) else config_args(config)
+    setup = config if isinstance(config, Setup) else resolve(config)
+    args, params, timesteps = setup.args, setup.params, setup.timesteps
     import stable_baselines3 as sb3
     import torch
 
     # small networks: one thread avoids oversubscribing a laptop's cores (and is faster here)
     torch.set_num_threads(1)
     from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
+    from stable_baselines3.common.monitor import Monitor
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
 
     if args.tensorboard:
@@ -490,35 +454,19 @@ def run(config) -> dict:
             ) from None
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    params = load_hyperparams(args.algo, args.env, args.hyperparams)
-    timesteps = args.timesteps or int(params.get("n_timesteps", 10_000))
     policy = params.get("policy", "MultiInputPolicy")
     n_envs = int(params.get("n_envs", 1))
-    wrapper, wrapper_kwargs = file_wrapper(params.get("env_wrapper"))
-    if args.wrapper not in (None, wrapper):  # another wrapper than the file's: not its kwargs
-        wrapper, wrapper_kwargs = args.wrapper, {}
-    wrapper_kwargs.update(args.wrapper_kwargs)
-    file_baseline = wrapper_kwargs.pop("baseline", None)  # never also passed as a kwarg
-    baseline = args.baseline or file_baseline or params.get("baseline")
-    algo_kwargs = {k: v for k, v in params.items() if k not in ZOO_KEYS + ("baseline",)}
-    fns = [
-        make_env_fn(
-            args.env,
-            wrapper,
-            baseline,
-            args.reset_options,
-            args.env_kwargs,
-            str(out / f"monitor{i}"),
-            wrapper_kwargs,
-        )
-        for i in range(n_envs)
-    ]
+    algo_kwargs = {k: v for k, v in params.items() if k not in ZOO_KEYS + ("baseline", "vec_env")}
+
+    def monitored(i):
+        return lambda: Monitor(setup.make_env(), str(out / f"monitor{i}"), info_keywords=())
+
+    fns = [monitored(i) for i in range(n_envs)]
     vec = (
         SubprocVecEnv(fns, start_method="spawn")
         if params.get("vec_env") == "subproc"
         else DummyVecEnv(fns)
     )
-    algo_kwargs.pop("vec_env", None)
     vec.seed(args.seed)
     normalize = params.get("normalize", False)
     if normalize:
@@ -537,7 +485,7 @@ def run(config) -> dict:
         **algo_kwargs,
     )
     print(
-        f"training {args.algo} on {args.env} (wrapper {wrapper}) for {timesteps:,} steps, "
+        f"training {args.algo} on {args.env} (wrapper {setup.wrapper}) for {timesteps:,} steps, "
         f"then evaluating {args.eval_episodes} episode(s) per policy; writing to {out}",
         flush=True,
     )
@@ -549,32 +497,31 @@ def run(config) -> dict:
         name_prefix=args.algo,
         save_vecnormalize=True,  # each checkpoint with the VecNormalize statistics it needs
     )
-    model.learn(total_timesteps=timesteps, callback=CallbackList([checkpoint, callback]))
+    model.learn(
+        total_timesteps=timesteps, callback=CallbackList([checkpoint, callback, *callbacks])
+    )
     train_s = progress.close(callback.note)
     model.save(out / "model")
-
-    def obs_filter(obs):
-        return obs
-
     if normalize:
         vec.save(str(out / "vecnormalize.pkl"))
         vec.training = False
-        obs_filter = vec.normalize_obs
     vec.close()
+    plot_curve(out)
 
     # final evaluation: the agent and the analytic baselines on the same seeds and options
-    seeds = [10_000 + i for i in range(args.eval_episodes)]
+    seeds = [EVAL_SEED + i for i in range(args.eval_episodes)]
+    act = agent_act(model, vec.normalize_obs if normalize else None)
     scores = (
-        _evaluate(args, wrapper, baseline, wrapper_kwargs, model, obs_filter, seeds)
+        _evaluate(setup, act, seeds)
         if seeds
         else {"agent": {}, "agent_episodes": [], "analytic": {}, "episode_params": []}
     )
     result = {
-        "wrapper_kwargs": wrapper_kwargs,
+        "wrapper_kwargs": setup.wrapper_kwargs,
         "env": args.env,
         "algo": args.algo,
-        "wrapper": wrapper,
-        "baseline": baseline,
+        "wrapper": setup.wrapper,
+        "baseline": setup.baseline,
         "seed": args.seed,
         "timesteps": timesteps,
         "train_wall_s": train_s,
@@ -598,8 +545,8 @@ def report(result: dict, out: Path) -> list[str]:
         for k, v in result["agent"].items():
             row = " ".join(f"{analytic[n].get(k, float('nan')):14.4g}" for n in analytic)
             lines.append(f"{k:28s} {v:12.4g} {row}")
-    curve = plot_curve(out)
-    if curve:
+    curve = out / "training_curve.png"  # run() plots it where a training episode finished
+    if curve.exists():
         lines.append(f"wrote {out / 'eval.json'} and {curve}")
     else:
         length = result.get("eval_episode_steps")
@@ -613,7 +560,11 @@ def report(result: dict, out: Path) -> list[str]:
 
 def main(argv=None) -> int:
     args = parse_args(argv)
-    result = run(args)
+    try:
+        setup = resolve(args)
+    except ValueError as e:  # the options and the hyperparameter file's entry do not fit
+        build_parser().error(str(e))
+    result = run(setup)
     print("\n".join(report(result, Path(args.out))))
     return 0
 

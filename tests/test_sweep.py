@@ -151,32 +151,7 @@ def test_evaluation_case_takes_the_benchmark_case_and_the_trial_conditions():
     assert plain["reset_options"] == {} and plain["seeds"] == [7]
 
 
-def test_train_argv_is_what_baselines_train_reads(tmp_path):
-    config = {
-        "kind": "train",
-        "env": "contactgym/Impact-v0",
-        "algo": "ppo",
-        "wrapper": "impedance",
-        "wrapper_kwargs": {"hold": 10},
-        "env_kwargs": {"duration": 0.05},
-        "seed": 2,
-        "timesteps": 3000,
-        "hyperparams": {"gamma": 0.95, "ppo": {"n_steps": 256}, "dqn": {"learning_starts": 9}},
-        "compare": ["fixed"],
-    }
-    args = train.parse_args(sweep.train_argv(config, tmp_path))
-    assert (args.env, args.algo, args.wrapper, args.seed, args.timesteps) == (
-        "contactgym/Impact-v0",
-        "ppo",
-        "impedance",
-        2,
-        3000,
-    )
-    assert args.hyperparams == {"gamma": 0.95, "n_steps": 256}  # the DQN-only keys stay out
-    assert args.wrapper_kwargs == {"hold": 10} and args.env_kwargs == {"duration": 0.05}
-    assert args.compare == ["fixed"] and args.out == str(tmp_path) and args.no_progress
-
-
+#: a train trial of 300 DQN steps on 5 ms Impact-v0 episodes, evaluated every 100 steps
 TINY_TRAIN = {
     "kind": "train",
     "env": "contactgym/Impact-v0",
@@ -198,17 +173,89 @@ TINY_TRAIN = {
 }
 
 
-def test_train_trial_reports_evaluations_while_training_then_the_final_one(tmp_path):
+def test_train_config_is_what_baselines_train_runs(tmp_path):
+    config = {
+        **TINY_TRAIN,
+        "algo": "ppo",
+        "seed": 2,
+        "hyperparams": {"gamma": 0.95, "ppo": {"n_steps": 256}, "dqn": {"learning_starts": 9}},
+    }
+    setup = train.resolve(sweep.train_config(config, tmp_path))
+    args = setup.args
+    assert (args.env, args.algo, args.seed, setup.timesteps) == (
+        "contactgym/Impact-v0",
+        "ppo",
+        2,
+        300,
+    )
+    assert args.hyperparams == {"gamma": 0.95, "n_steps": 256}  # the DQN-only keys stay out
+    assert setup.params["gamma"] == 0.95 and setup.params["n_steps"] == 256
+    assert (setup.wrapper, setup.wrapper_kwargs) == ("impedance", {"hold": 10})
+    assert args.env_kwargs == {"duration": 0.005} and args.reset_options == {"randomize": True}
+    assert args.compare == ["mass_switching"] and args.eval_episodes == 1
+    assert args.out == str(tmp_path) and args.progress == "none"
+    # no wrapper named: none, not the hyperparameter file's (DQN's Impact-v0 entry switches)
+    bare = {k: v for k, v in TINY_TRAIN.items() if k not in ("wrapper", "wrapper_kwargs")}
+    assert train.load_hyperparams("dqn", "contactgym/Impact-v0")["env_wrapper"]
+    assert train.resolve(sweep.train_config(bare, tmp_path)).wrapper == "none"
+
+
+def test_repeats_without_a_swept_seed_train_with_a_seed_each():
+    config = {"metric": "peak_force_N", "mode": "min", "num_samples": 3, "trial": TINY_TRAIN}
+    trial, samples = sweep.tune_space({**config, "trial": {**TINY_TRAIN, "seed": 5}})
+    assert samples == 1 and trial == {**TINY_TRAIN, "seed": {"grid": [5, 6, 7]}}
+    unseeded = {k: v for k, v in TINY_TRAIN.items() if k != "seed"}
+    assert sweep.tune_space({**config, "trial": unseeded})[0]["seed"] == {"grid": [0, 1, 2]}
+    assert sweep.count_trials(config) == 3  # as many trials as the repeats
+    # a swept seed, one sample, or an evaluate trial: as written
+    swept = {**TINY_TRAIN, "seed": {"choice": [1, 2]}}
+    assert sweep.tune_space({**config, "trial": swept}) == (swept, 3)
+    assert sweep.tune_space({**config, "num_samples": 1}) == (TINY_TRAIN, 1)
+    baseline = {"kind": "evaluate", "env": "contactgym/Impact-v0", "baseline": "fixed", "seed": 0}
+    assert sweep.tune_space({**config, "trial": baseline}) == (baseline, 3)
+
+
+def test_help_lists_every_config_key(capsys):
+    with pytest.raises(SystemExit) as exit_:
+        sweep.parse_args(["--help"])
+    assert exit_.value.code == 0
+    out = capsys.readouterr().out
+    listed = " ".join(out[out.index("config keys:") :].split())
+    assert "config keys: " + ", ".join(sweep.TOP_KEYS) in listed
+    for kind in ("train", "evaluate"):
+        assert f"trial keys, kind {kind}: " + ", ".join(sweep.TRIAL_KEYS[kind]) in listed
+    assert ", ".join(f"{{{space}: [...]}}" for space in sweep.SPACES) in listed
+    # the module docstring, which --help points to, says what each key means
+    assert "pydoc baselines.sweep" in listed
+    for key in {*sweep.TOP_KEYS, *sweep.TRIAL_KEYS["train"], *sweep.TRIAL_KEYS["evaluate"]}:
+        assert f"``{key}``" in sweep.__doc__ or f"{key}:" in sweep.__doc__, key
+
+
+def test_train_trial_reports_evaluations_while_training_then_the_final_one(tmp_path, monkeypatch):
     pytest.importorskip("stable_baselines3")
+    episodes = []  # (seed, env wrapper) of every evaluation episode, in order
+
+    def run_episode(env, act, seed, *args):
+        episodes.append((seed, type(env).__name__))
+        return real(env, act, seed, *args)
+
+    real = train.run_episode
+    monkeypatch.setattr(train, "run_episode", run_episode)
     reports = []
     final = sweep.train_trial(dict(TINY_TRAIN), tmp_path, reports.append)
     assert [r["timesteps"] for r in reports] == [100, 200]  # 300: the final evaluation
-    assert all("peak_force_N" in r for r in reports)
-    assert final["timesteps"] == 300 and "peak_force_N" in final
-    saved = json.loads((tmp_path / "train" / "eval.json").read_text())
-    assert final["peak_force_N"] == saved["agent"]["peak_force_N"]
-    assert final["analytic"]["mass_switching"]["peak_force_N"] > 0
-    # same episodes, same (deterministic) policy: the agent evaluated as an evaluate trial
+    assert final["timesteps"] == 300 and final["analytic"]["mass_switching"]["peak_force_N"] > 0
+    # while training: the agent in its wrapper on seeds of their own; then the final
+    # evaluation's held-out seeds, for the agent and the analytic baseline (a bare env)
+    periodic, held_out = sweep.PERIODIC_EVAL_SEED, train.EVAL_SEED
+    assert episodes == [(periodic, "ImpedanceSwitch")] * 2 + [
+        (held_out, "ImpedanceSwitch"),
+        (held_out, "FixedResetOptions"),
+    ]
+    # metrics only: the wall's parameters are left out
+    for metrics in (*reports, final, final["analytic"]["mass_switching"]):
+        assert "peak_force_N" in metrics and not {"K_e", "B_e", "v0"} & set(metrics)
+    # the saved agent, re-evaluated apart on the held-out seeds: the final result
     again = sweep.evaluate_trial(
         {
             "kind": "evaluate",
@@ -216,16 +263,14 @@ def test_train_trial_reports_evaluations_while_training_then_the_final_one(tmp_p
             "agent": str(tmp_path / "train"),
             "env_kwargs": {"duration": 0.005},
             "reset_options": {"randomize": True},
-            "seed": sweep.EVAL_SEED,
+            "seed": held_out,
         },
         tmp_path,
     )
     assert again["peak_force_N"] == pytest.approx(final["peak_force_N"])
-    assert json.loads((tmp_path / "episodes.json").read_text())[0]["seed"] == sweep.EVAL_SEED
-    # the SB3 hook is gone once the trial ends
-    from stable_baselines3.common.base_class import BaseAlgorithm
-
-    assert BaseAlgorithm._init_callback.__qualname__ == "BaseAlgorithm._init_callback"
+    assert not {"K_e", "B_e", "v0"} & set(again)
+    assert json.loads((tmp_path / "episodes.json").read_text())[0]["seed"] == held_out
+    assert (tmp_path / "train" / "model.zip").exists()
 
 
 def test_evaluate_trial_averages_the_seeds_of_a_baseline(tmp_path):
@@ -242,3 +287,6 @@ def test_evaluate_trial_averages_the_seeds_of_a_baseline(tmp_path):
     peaks = [e["metrics"]["peak_force_N"] for e in episodes]
     assert result["episodes"] == 2 and peaks[0] != peaks[1]
     assert result["peak_force_N"] == pytest.approx(sum(peaks) / 2)
+    # the walls drawn are environment parameters: in the episodes, not among the metrics
+    assert not {"K_e", "B_e", "v0"} & set(result)
+    assert episodes[0]["episode_params"]["K_e"] != episodes[1]["episode_params"]["K_e"]
