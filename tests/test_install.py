@@ -33,44 +33,9 @@ def test_non_editable_install_finds_assets(tmp_path):
     env_dir = tmp_path / "venv"
     venv.EnvBuilder(with_pip=True).create(env_dir)
     py = env_dir / "bin" / "python"
-    # reuse this environment's dependencies (pybullet, gymnasium, setuptools) without copying
-    purelib = subprocess.run(
-        [str(py), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
-        check=True,
-        capture_output=True,
-        text=True,
-    )
-    Path(purelib.stdout.strip(), "outer.pth").write_text(sysconfig.get_paths()["purelib"] + "\n")
     clean_env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
-    # Python < 3.12 seeds a venv with an old setuptools that shadows this one's (the build needs
-    # setuptools >= 77 for the SPDX license string)
-    subprocess.run(
-        [str(py), "-m", "pip", "uninstall", "-q", "-y", "setuptools"],
-        check=True,
-        env=clean_env,
-        capture_output=True,
-    )
-    subprocess.run(
-        [str(py), "-m", "pip", "install", "-q", "--no-deps", "--no-build-isolation", str(REPO)],
-        check=True,
-        env=clean_env,
-        cwd=tmp_path,
-        timeout=300,
-    )
-    out = subprocess.run(
-        [str(py), "-c", SCRIPT, str(env_dir)],
-        check=True,
-        env=clean_env,
-        cwd=tmp_path,
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
-    assert "OK" in out.stdout and "site-packages" in out.stdout
-    assert sys.executable  # the test venv itself is untouched
 
-    # the scripts' packages and console scripts, run from another directory
-    def run(*cmd):
+    def run(*cmd, timeout=120):
         return subprocess.run(
             [str(c) for c in cmd],
             check=True,
@@ -78,9 +43,21 @@ def test_non_editable_install_finds_assets(tmp_path):
             cwd=tmp_path,
             capture_output=True,
             text=True,
-            timeout=120,
+            timeout=timeout,
         ).stdout
 
+    # reuse this environment's dependencies (pybullet, gymnasium, setuptools) without copying
+    purelib = run(py, "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])")
+    Path(purelib.strip(), "outer.pth").write_text(sysconfig.get_paths()["purelib"] + "\n")
+    # Python < 3.12 seeds a venv with an old setuptools that shadows this one's (the build needs
+    # setuptools >= 77 for the SPDX license string)
+    run(py, "-m", "pip", "uninstall", "-q", "-y", "setuptools")
+    run(py, "-m", "pip", "install", "-q", "--no-deps", "--no-build-isolation", REPO, timeout=300)
+    out = run(py, "-c", SCRIPT, env_dir)
+    assert "OK" in out and "site-packages" in out
+    assert sys.executable  # the test venv itself is untouched
+
+    # the scripts' packages and console scripts, run from another directory
     bin_dir = env_dir / "bin"
     assert "--full" in run(py, "-m", "baselines.evaluate", "--help")
     assert "--full" in run(bin_dir / "contactgym-evaluate", "--help")

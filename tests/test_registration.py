@@ -98,11 +98,16 @@ def test_time_limit_cut_carries_the_episode_metrics(env_id):
 
 @pytest.mark.parametrize("env_id", [i for i in IDS if "duration" in SHORT[i][0]])
 def test_longer_episode_than_the_registered_limit_needs_max_episode_steps(env_id):
-    per_second = round(1.0 / gym.make(env_id).unwrapped.settings.control_dt)
+    registered = gym.make(env_id)
+    per_second = round(1.0 / registered.unwrapped.settings.control_dt)
+    registered.close()
     duration = 2 * MAX_EPISODE_STEPS[env_id] / per_second
     env = gym.make(env_id, duration=duration)
-    with pytest.raises(ValueError, match=f"max_episode_steps={2 * MAX_EPISODE_STEPS[env_id]}"):
-        env.reset(seed=0)
+    try:
+        with pytest.raises(ValueError, match=f"max_episode_steps={2 * MAX_EPISODE_STEPS[env_id]}"):
+            env.reset(seed=0)
+    finally:
+        env.close()
     for limit in (2 * MAX_EPISODE_STEPS[env_id], -1):
         env = gym.make(env_id, duration=duration, max_episode_steps=limit)
         env.reset(seed=0)

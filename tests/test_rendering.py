@@ -132,9 +132,11 @@ def test_rgb_array_list_returns_the_frames_of_the_playback_instants():
 
 def test_no_rendering_work_in_steps_without_a_render_mode(monkeypatch):
     def fail(self):
-        raise AssertionError("rendered a frame")
+        raise AssertionError("rendering work without a render_mode")
 
-    monkeypatch.setattr(ContactEnv, "_render_frame", fail)
+    # no frame, and no playback clock or frame capture at reset or in a step
+    for name in ("_render_frame", "_playback", "_start_playback", "_pace"):
+        monkeypatch.setattr(ContactEnv, name, fail)
     env = ToyPushEnv()
     env.reset(seed=0)
     for _ in range(5):

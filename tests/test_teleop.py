@@ -150,3 +150,21 @@ def test_command_line_headless_scripted_run(capsys):
     assert teleop.main(["--scripted", "--headless", "--duration", "0.5"]) == 0
     out = capsys.readouterr().out
     assert "slave vs mapped master max" in out and "contact losses 0" in out
+
+
+def test_command_line_session_outlasts_the_registered_time_limit(monkeypatch, capsys):
+    """20 s of a scripted session, longer than the registry's 15 s limit on Teleoperation-v0:
+    nothing cuts it short."""
+    ends = []
+
+    def teleoperate(env, device, **kwargs):
+        info, scene = real(env, device, **kwargs)
+        ends.append(info)
+        return info, scene
+
+    real = teleop.teleoperate
+    monkeypatch.setattr(teleop, "teleoperate", teleoperate)
+    assert teleop.main(["--scripted", "--headless", "--duration", "20"]) == 0
+    (info,) = ends
+    assert info["time"] == pytest.approx(20.0, abs=2e-3) and "episode_metrics" in info
+    assert capsys.readouterr().out.startswith("20 s: slave vs mapped master max")
