@@ -49,7 +49,12 @@ def test_human_mode_without_a_display_raises_before_connecting(monkeypatch, disp
     with pytest.raises(DisplayError, match="xvfb-run"):
         gym.make("contactgym/Impact-v0", render_mode="human")
     env = gym.make("contactgym/Impact-v0", render_mode="rgb_array")
-    assert env.metadata["render_modes"] == ["rgb_array", "rgb_array_list"]
+    # without DISPLAY the GUI is not offered; with one set, only a "human" env probes the server
+    # (an env that opens no window never connects to X), so it stays declared and raises above
+    offered = (
+        ["rgb_array", "rgb_array_list"] if display is None else ContactEnv.metadata["render_modes"]
+    )
+    assert env.metadata["render_modes"] == offered
     assert "human" in ContactEnv.metadata["render_modes"]  # the declaration itself is unchanged
     env.close()
 
