@@ -352,14 +352,14 @@ def test_substep_force_window_is_the_same_through_the_per_pad_queries():
         policy = contactgym.make_baseline(env, "observer")
         policy.reset(seed=0)
         if swapped:
-            scene = u._contact_points
+            scene = u.pad_forces._contact_points
             r = u.robots[0]
             fake = (0, u.box, r.body, -1, r.tip_link) + (0.0,) * 9
 
             def query(*args, _scene=scene, _fake=fake):
                 return _scene(*args) + ((_fake,) if not args else ())
 
-            u._contact_points = query
+            u.pad_forces._contact_points = query
         for _ in range(60):
             obs, *_ = env.step(policy(obs))
         logs.append(np.array(u._log["force_xyz"]))

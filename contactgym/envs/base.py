@@ -449,15 +449,9 @@ class ContactEnv(gym.Env):
         return frames
 
     def _render_frame(self) -> np.ndarray:
-        c = self.world.client
         w, h = self.render_size
-        view = c.computeViewMatrix(
-            list(self.camera["eye"]), list(self.camera["target"]), list(self.camera["up"])
-        )
-        proj = c.computeProjectionMatrixFOV(fov=45, aspect=w / h, nearVal=0.01, farVal=10.0)
-        img = c.getCameraImage(w, h, view, proj, renderer=c.ER_TINY_RENDERER)
-        rgba = np.reshape(np.asarray(img[2], dtype=np.uint8), (h, w, 4))
-        return rgba[:, :, :3].copy()
+        cam = self.camera
+        return self.world.camera_image(cam["eye"], cam["target"], cam["up"], w, h)
 
     def close(self):
         if self.world is not None:

@@ -113,7 +113,7 @@ from gymnasium import spaces
 
 from ..models.arms import PAD_RADIUS, AnthropomorphicModel, spatial_a255_spec, spatial_a465_spec
 from ..models.trajectories import cooperative_force, quintic_scalar
-from ..sim import ContactSensor, PhysicsSettings, Robot
+from ..sim import PadForceWindow, PhysicsSettings, Robot, add_box, add_rail_fixture
 from .base import ContactEnv, torque_action_space, vector_box
 
 B1, B2 = 0.626, 0.936  # constraint planes [37] (m)
@@ -307,7 +307,6 @@ class CooperativeGraspEnv(ContactEnv):
 
     def _build(self, options):
         w = self.world
-        c = w.client
         self.box_mass = self._option(options, "box_mass", self.default_box_mass, 0.0, 5.0)
         self.friction = self._option(options, "friction", self.default_friction, 0.0, 3.0)
         start_noise = self._option(options, "start_noise", 0.001, 0.0, 0.01)
@@ -323,9 +322,7 @@ class CooperativeGraspEnv(ContactEnv):
         ):
             q0 = self.models[i].ik(x0[3 * i : 3 * i + 3] - self.offsets[i])
             robot = Robot(w, name, base, yaw, q0=q0, tip_friction=1.0)
-            c.changeDynamics(
-                robot.body,
-                robot.tip_link,
+            robot.set_dynamics(
                 spinningFriction=0.05,
                 contactStiffness=PAD_STIFFNESS,
                 contactDamping=PAD_DAMPING,
@@ -334,17 +331,12 @@ class CooperativeGraspEnv(ContactEnv):
         half = [s / 2 for s in BOX_SIZE]
         z_box = self.z_grasp if sch.kind == "full" else Z_TOP
         centre = [(B1 + B2) / 2, 0.0, z_box]
-        col = c.createCollisionShape(c.GEOM_BOX, halfExtents=half)
-        vis = c.createVisualShape(c.GEOM_BOX, halfExtents=half, rgbaColor=[0.2, 0.6, 0.3, 1])
-        self.box = c.createMultiBody(
-            baseMass=self.box_mass,
-            baseCollisionShapeIndex=col,
-            baseVisualShapeIndex=vis,
-            basePosition=centre,
-        )
-        c.changeDynamics(
-            self.box,
-            -1,
+        self.box = add_box(
+            w,
+            half,
+            centre,
+            mass=self.box_mass,
+            rgba=(0.2, 0.6, 0.3, 1),
             lateralFriction=self.friction,
             spinningFriction=0.05,
             restitution=0.0,
@@ -355,34 +347,30 @@ class CooperativeGraspEnv(ContactEnv):
         self.fixture = None
         if sch.kind == "full":
             top = self.z_grasp - BOX_SIZE[2] / 2
-            th = [0.08, 0.12, top / 2]
-            tcol = c.createCollisionShape(c.GEOM_BOX, halfExtents=th)
-            tvis = c.createVisualShape(c.GEOM_BOX, halfExtents=th, rgbaColor=[0.5, 0.4, 0.3, 1])
-            self.table = c.createMultiBody(0.0, tcol, tvis, [(B1 + B2) / 2, 0.0, top / 2])
-            c.changeDynamics(self.table, -1, lateralFriction=0.5, restitution=0.0)
+            self.table = add_box(
+                w,
+                [0.08, 0.12, top / 2],
+                [(B1 + B2) / 2, 0.0, top / 2],
+                rgba=(0.5, 0.4, 0.3, 1),
+                lateralFriction=0.5,
+                restitution=0.0,
+            )
             self.table_top = top
         else:
-            self.fixture = c.createConstraint(
-                self.box, -1, -1, -1, c.JOINT_PRISMATIC, [1, 0, 0], [0, 0, 0], centre
-            )
+            self.fixture = add_rail_fixture(w, self.box, centre, axis=(1, 0, 0))
             self.table_top = None
-        self._scene_query = self.table is None  # the box-table contacts would only be sifted
-        self.sensors = [ContactSensor(w, r.body, r.tip_link, self.box) for r in self.robots]
-        # hot-path queries bound once (BulletClient builds a new partial at every attribute access)
-        self._contact_points = c.getContactPoints
-        self._box_pose = c.getBasePositionAndOrientation
-        self._joint_states = c.getJointStates
-        self._pad_args = [(r.body, self.box, r.tip_link) for r in self.robots]  # A, B, link A
-        self._pad_index = {(r.body, r.tip_link): i for i, r in enumerate(self.robots)}
-        self._acc = [0.0] * 6  # substep sum of the contact forces of the control period
-        self._acc_n = 0
-        self._acc_depth = 0.0
-        self._substep = 0
-        w.add_pre_step(self._accumulate)
-        self.q0 = np.concatenate([r.state()[0] for r in self.robots])
+        # without the table, one query for the whole scene is cheaper than one per pad
+        self.pad_forces = PadForceWindow(
+            w,
+            [(r.body, r.tip_link) for r in self.robots],
+            self.box,
+            whole_scene_query=self.table is None,
+        )
+        w.add_pre_step(self.pad_forces.pre_step)
+        self.q0 = self._state()[0]
         self._dropped = False
         self._x_ref_last = None
-        self._readings = [s.read() for s in self.sensors]
+        self._readings = self.pad_forces.read().readings
         self._depth = 0.0
         self._noise_draws()
         self.episode_log = {}
@@ -393,44 +381,6 @@ class CooperativeGraspEnv(ContactEnv):
         "t", "q", "dq", "q_ref", "x", "x_ref", "force", "force_true", "force_xyz", "force_ref",
         "tau", "box", "constrained",
     )  # fmt: skip
-
-    def _accumulate(self, final: bool = False):
-        """Add the contact force of the substep just simulated (the sensor averages over T_s,
-        an ideal anti-aliasing filter; the first pre-step of a period has nothing new)."""
-        if final:
-            readings = [s.read() for s in self.sensors]
-            forces = readings[0].force.tolist() + readings[1].force.tolist()
-            self._acc = [a + f for a, f in zip(self._acc, forces, strict=True)]
-            self._acc_n += 1
-            self._acc_depth = max(self._acc_depth, *(r.penetration for r in readings))
-            self._readings = readings
-        elif self._substep > 0:  # the same sum as ContactSensor.read, without its bookkeeping
-            acc, pads, box, get = self._acc, self._pad_index, self.box, self._contact_points
-            if self._scene_query:
-                # without the table, one query for the whole scene is cheaper than one per pad;
-                # Bullet reports each pad-box pair with the pad as body A, as the per-pad query
-                # does (same points, same order); should a pair come the other way round, the
-                # per-pad queries are used
-                points = []
-                for c in get():
-                    if c[2] == box and (c[1], c[3]) in pads:
-                        points.append(c)
-                    elif c[1] == box and (c[2], c[4]) in pads:
-                        points = [c for args in self._pad_args for c in get(*args)]
-                        break
-            else:
-                points = [c for args in self._pad_args for c in get(*args)]
-            for c in points:
-                i = pads[c[1], c[3]]
-                n, t1, t2 = c[7], c[11], c[13]
-                fn, f1, f2 = c[9], c[10], c[12]
-                acc[3 * i] += fn * n[0] + f1 * t1[0] + f2 * t2[0]
-                acc[3 * i + 1] += fn * n[1] + f1 * t1[1] + f2 * t2[1]
-                acc[3 * i + 2] += fn * n[2] + f1 * t1[2] + f2 * t2[2]
-                if -c[8] > self._acc_depth:
-                    self._acc_depth = -c[8]
-            self._acc_n += 1
-        self._substep += 1
 
     def _noise_draws(self):
         n = self.force_noise
@@ -446,13 +396,13 @@ class CooperativeGraspEnv(ContactEnv):
         if self.fixture is not None:
             t = self.world.time + self.settings.control_dt
             if t >= self.schedule.lift_time - 1e-9:
-                self.world.client.removeConstraint(self.fixture)
+                self.world.remove_constraint(self.fixture)
                 self.fixture = None
 
     def _state(self):
         """Joint positions and velocities of both arms, (6,) each: one query per arm."""
-        states = [s for r in self.robots for s in self._joint_states(r.body, r.joint_ids)]
-        return np.array([s[0] for s in states]), np.array([s[1] for s in states])
+        (q1, dq1), (q2, dq2) = (r.state_lists() for r in self.robots)
+        return np.array(q1 + q2), np.array(dq1 + dq2)
 
     def _pads(self, q):
         """Pad contact points (6,) of joint positions q (6,)."""
@@ -462,19 +412,8 @@ class CooperativeGraspEnv(ContactEnv):
     def _observe(self):
         q, dq = self._state()
         self._q_true, self._dq_true = q, dq
-        if self._substep > 0:  # after a step: close the averaging window of this period
-            self._accumulate(final=True)
-            n = max(1, self._acc_n)
-            f_xyz = [v / n for v in self._acc]
-            self._depth = self._acc_depth
-        else:
-            self._readings = [s.read() for s in self.sensors]
-            f_xyz = self._readings[0].force.tolist() + self._readings[1].force.tolist()
-            self._depth = 0.0
-        self._acc = [0.0] * 6
-        self._acc_n = 0
-        self._acc_depth = 0.0
-        self._substep = 0
+        pads = self.pad_forces.read()  # the mean over the period (after a reset: the current)
+        f_xyz, self._depth, self._readings = pads.force, pads.penetration, pads.readings
         self._lam_true = np.array([-f_xyz[0], f_xyz[3]])  # normal (x) components, compression +
         self._noise_draws()
         f_noisy = [f + e for f, e in zip(f_xyz, self._noise.tolist(), strict=True)]
@@ -503,7 +442,7 @@ class CooperativeGraspEnv(ContactEnv):
         return self._pack(flat)
 
     def _check_drop(self, x, constrained):
-        box = self._box = self._box_pose(self.box)[0]  # (x, y, z) of the box centre
+        box = self._box = self.world.base_position(self.box)  # (x, y, z) of the box centre
         if constrained and self.fixture is None:
             x1, y1, z1, x2, y2, z2 = x.tolist()  # distance (y, z) to the pads' midpoint
             if math.hypot(box[1] - 0.5 * (y1 + y2), box[2] - 0.5 * (z1 + z2)) > DROP_DISTANCE:

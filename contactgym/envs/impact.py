@@ -444,7 +444,7 @@ class ImpactEnv(_ImpactEnv):
         self.surface = build_surface(
             self.world, wall, self.model.spec.extra["tip_radius"], ContactParameters(), size=0.2
         )
-        self.world.client.changeDynamics(self.robot.body, 0, lateralFriction=0.0, restitution=0.0)
+        self.robot.set_dynamics(0, lateralFriction=0.0, restitution=0.0)
         self._x_base = float(self.model.base_xyz[0])
 
     def _read_state(self) -> None:

@@ -3,7 +3,15 @@
 from .bullet import SimulatorError
 from .gui import DebugDraw, GuiInput, InputState
 from .robot import Robot
-from .sensing import ContactReading, ContactSensor, ForceNoise, WristSensor
+from .scene import add_box, add_rail_fixture
+from .sensing import (
+    ContactReading,
+    ContactSensor,
+    ForceNoise,
+    PadForces,
+    PadForceWindow,
+    WristSensor,
+)
 from .surfaces import ContactParameters, build_surface
 from .world import DisplayError, PhysicsSettings, World, display_problem, require_display
 
@@ -16,11 +24,15 @@ __all__ = [
     "ForceNoise",
     "GuiInput",
     "InputState",
+    "PadForceWindow",
+    "PadForces",
     "PhysicsSettings",
     "Robot",
     "SimulatorError",
     "World",
     "WristSensor",
+    "add_box",
+    "add_rail_fixture",
     "build_surface",
     "display_problem",
     "require_display",

@@ -46,12 +46,16 @@ class Robot:
         )
         for link in range(-1, c.getNumJoints(self.body)):
             c.changeDynamics(self.body, link, linearDamping=0.0, angularDamping=0.0)
-        c.changeDynamics(self.body, self.tip_link, lateralFriction=tip_friction, restitution=0.0)
+        self.set_dynamics(lateralFriction=tip_friction, restitution=0.0)
         self._torque = [0.0] * self.n
         self._zero = [0.0] * self.n
         world.add_robot(self)
         if q0 is not None:
             self.reset_state(q0)
+
+    def set_dynamics(self, link: int | None = None, **params) -> None:
+        """Change a link's dynamics (default: the tip), see :meth:`World.set_dynamics`."""
+        self.world.set_dynamics(self.body, self.tip_link if link is None else link, **params)
 
     # ------------------------------------------------------------------ state
     def reset_state(self, q, dq=None) -> None:

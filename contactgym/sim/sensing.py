@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -85,6 +86,97 @@ class ContactSensor:
         return ContactReading(
             force, float(max(fn_total, 0.0)), normal, point, len(points), float(depth)
         )
+
+
+@dataclass
+class PadForces:
+    """What :class:`PadForceWindow` reports for one control period.
+
+    force: mean contact force on each pad over the period's physics steps, pad after pad, a list
+        of 3 floats per pad (world frame).
+    penetration: deepest penetration seen in the period (m, >= 0; 0 before the first step).
+    readings: each pad's :class:`ContactReading` after the period's last physics step.
+    """
+
+    force: list
+    penetration: float
+    readings: list
+
+
+class PadForceWindow:
+    """Contact forces of several robot pads on one body, averaged over every physics step of a
+    control period (an ideal anti-aliasing filter over T_s), as a force sensor sampled once per
+    period would report them.
+
+    ``pads`` are (robot body, link) pairs. Register :meth:`pre_step` with
+    :meth:`World.add_pre_step <contactgym.sim.World.add_pre_step>` after the robots; it sums the
+    forces of the physics step just simulated (the first pre-step of a period has nothing new).
+    :meth:`read` adds the last step's forces (through one :class:`ContactSensor` per pad), returns
+    the period's :class:`PadForces` and starts the next period. ``whole_scene_query=True``, for
+    scenes whose only other contacts are few, reads every pad with one query of all contacts
+    instead of one query per pad (the same points in the same order; should Bullet report a
+    pad-body pair with the body first, the per-pad queries are used).
+    """
+
+    def __init__(self, world, pads, other_body: int, whole_scene_query: bool = False):
+        self.sensors = [ContactSensor(world, body, link, other_body) for body, link in pads]
+        self.other_body = other_body
+        self.whole_scene_query = bool(whole_scene_query)
+        # bound once: the hot path calls pybullet directly (no BulletClient wrapping per call)
+        self._contact_points = functools.partial(
+            pybullet.getContactPoints, physicsClientId=world.cid
+        )
+        self._pad_args = [(body, other_body, link) for body, link in pads]  # A, B, link A
+        self._pad_index = {tuple(pad): i for i, pad in enumerate(pads)}
+        self.start()
+
+    def start(self) -> None:
+        """Start a new period (nothing summed yet)."""
+        self._acc = [0.0] * (3 * len(self.sensors))
+        self._acc_n = 0
+        self._acc_depth = 0.0
+        self._substep = 0
+
+    def pre_step(self) -> None:
+        """Add the forces of the physics step just simulated (a pre-step callback)."""
+        if self._substep > 0:  # the same sum as ContactSensor.read, without its bookkeeping
+            acc, pads, box, get = self._acc, self._pad_index, self.other_body, self._contact_points
+            if self.whole_scene_query:
+                points = []
+                for c in get():
+                    if c[2] == box and (c[1], c[3]) in pads:
+                        points.append(c)
+                    elif c[1] == box and (c[2], c[4]) in pads:
+                        points = [c for args in self._pad_args for c in get(*args)]
+                        break
+            else:
+                points = [c for args in self._pad_args for c in get(*args)]
+            for c in points:
+                i = pads[c[1], c[3]]
+                n, t1, t2 = c[7], c[11], c[13]
+                fn, f1, f2 = c[9], c[10], c[12]
+                acc[3 * i] += fn * n[0] + f1 * t1[0] + f2 * t2[0]
+                acc[3 * i + 1] += fn * n[1] + f1 * t1[1] + f2 * t2[1]
+                acc[3 * i + 2] += fn * n[2] + f1 * t1[2] + f2 * t2[2]
+                if -c[8] > self._acc_depth:
+                    self._acc_depth = -c[8]
+            self._acc_n += 1
+        self._substep += 1
+
+    def read(self) -> PadForces:
+        """The period's mean forces (after a reset, with no step yet: the current forces) and
+        deepest penetration; starts the next period."""
+        readings = [s.read() for s in self.sensors]
+        forces = [f for r in readings for f in r.force.tolist()]
+        if self._substep > 0:
+            acc = [a + f for a, f in zip(self._acc, forces, strict=True)]
+            n = self._acc_n + 1
+            forces = [v / n for v in acc]
+            depth = max(self._acc_depth, *(r.penetration for r in readings))
+        else:
+            depth = 0.0
+        self.start()
+        return PadForces(forces, depth, readings)
 
 
 class WristSensor:

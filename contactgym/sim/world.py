@@ -206,6 +206,32 @@ class World:
             flags=pybullet.URDF_USE_INERTIA_FROM_FILE,
         )
 
+    def set_dynamics(self, body: int, link: int = -1, **params) -> None:
+        """Change a body's link dynamics (``changeDynamics`` keywords: ``lateralFriction``,
+        ``restitution``, ``contactStiffness``, ...; link -1 is the base)."""
+        self.client.changeDynamics(body, link, **params)
+
+    def remove_constraint(self, constraint: int) -> None:
+        """Remove a constraint made in this world (e.g. by
+        :func:`~contactgym.sim.scene.add_rail_fixture`)."""
+        self.client.removeConstraint(constraint)
+
+    def base_position(self, body: int) -> tuple:
+        """World position (x, y, z) of a body's base, a tuple of floats."""
+        return pybullet.getBasePositionAndOrientation(body, physicsClientId=self.cid)[0]
+
+    def camera_image(self, eye, target, up, width: int, height: int, fov: float = 45.0):
+        """An offscreen (width x height) RGB frame, (height, width, 3) uint8, from a pinhole
+        camera at ``eye`` looking at ``target`` (tiny renderer: no display needed)."""
+        c = self.client
+        view = c.computeViewMatrix(list(eye), list(target), list(up))
+        proj = c.computeProjectionMatrixFOV(
+            fov=fov, aspect=width / height, nearVal=0.01, farVal=10.0
+        )
+        img = c.getCameraImage(width, height, view, proj, renderer=pybullet.ER_TINY_RENDERER)
+        rgba = np.reshape(np.asarray(img[2], dtype=np.uint8), (height, width, 4))
+        return rgba[:, :, :3].copy()
+
     def step(self, n: int | None = None) -> None:
         """Advance ``n`` physics steps (default: one control period)."""
         n = self.settings.steps_per_control if n is None else n
