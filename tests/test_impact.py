@@ -414,8 +414,8 @@ def test_held_damping_factor_cache_follows_the_impedance():
 
 
 def test_planar_arm_decoupling_and_pose_closed_forms_match_the_model():
-    from contactgym.controllers.impedance import PlanarArmPlant
     from contactgym.models.arms import PlanarA465Model
+    from contactgym.models.plants import PlanarArmPlant
     from contactgym.models.small import solve3
 
     model = PlanarA465Model()

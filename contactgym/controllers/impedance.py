@@ -32,7 +32,7 @@ import math
 
 import numpy as np
 
-from ..models.small import solve3_floats
+from ..models.small import floats_n
 from .base import Policy
 
 
@@ -291,7 +291,7 @@ class ImpactImpedancePolicy(Policy):
     def act(self, obs) -> np.ndarray:
         x, v, a, F = self.plant.read(obs)
         n = self.axis
-        M, B = self._normal_impedance(v[n], a[n], _floats(obs["time"], 1)[0])
+        M, B = self._normal_impedance(v[n], a[n], floats_n(obs["time"], 1)[0])
         return self._act(obs, x, v, F, M, B, self._K[n])
 
     def act_impedance(self, obs, M_d, B_d, K_d=None) -> np.ndarray:
@@ -347,159 +347,6 @@ class ImpactImpedancePolicy(Policy):
         return (self.switching.switches if self.switching else 0) + self._external_switches
 
 
-def _floats(value, n: int) -> list:
-    """An observation entry as a list of n floats (the fast path: a float64 array of shape
-    (n,), as the envs return)."""
-    if type(value) is np.ndarray and value.shape == (n,):
-        return value.tolist()
-    return np.asarray(value, float).reshape(n).tolist()
-
-
-class SliderPlant:
-    """Task state and decoupling (7) of the 1-DOF slider: u = m X''_d - F."""
-
-    def __init__(self, mass: float):
-        self.mass = float(mass)
-
-    @staticmethod
-    def read(obs):
-        """(x, v, a, F) of the observation, lists of 1 float."""
-        return (
-            _floats(obs["position"], 1),
-            _floats(obs["velocity"], 1),
-            _floats(obs["acceleration"], 1),
-            _floats(obs["force"], 1),
-        )
-
-    @classmethod
-    def task_state(cls, obs):
-        return tuple(np.array(v) for v in cls.read(obs))
-
-    def torque_floats(self, obs, xdd, F) -> list:
-        return [self.mass * xdd[0] - F[0]]  # (7) with B = m, C = L = 0
-
-    def torque(self, obs, xdd, F):
-        return self.mass * np.asarray(xdd, float) - np.asarray(F, float)  # (7)
-
-
-class PlanarArmPlant:
-    """Task state and decoupling (7) of the planar arm in joint space (task X = (x, y, phi)):
-    tau = H J^-1 (X''_d - J' q') + C q' + D q' + g - J^T F, with the model's closed forms
-    (H, C, g [B.16-B.35]; D diagonal) and J, J' q' and the pose (B.4-B.5,
-    docs/papers.md TN1) in closed form on plain floats (below; the same formulas as ``model.fk`` and
-    ``model.jacobian``, one sin/cos per link angle)."""
-
-    def __init__(self, model):
-        self.model = model
-        self._a = model.a.tolist()
-        D = np.asarray(model.D, float)
-        if np.count_nonzero(D - np.diag(np.diag(D))):
-            raise ValueError("PlanarArmPlant expects a diagonal joint damping D")
-        self._D = np.diag(D).tolist()
-        self._base = (float(model.base_xyz[0]), float(model.base_xyz[1]))
-
-    @staticmethod
-    def read(obs):
-        """(x, v, a, F) of the observation, lists of 3 floats (F = (F_x, F_y, 0))."""
-        f = _floats(obs["force"], 2)
-        return (
-            _floats(obs["position"], 3),
-            _floats(obs["velocity"], 3),
-            _floats(obs["acceleration"], 3),
-            [f[0], f[1], 0.0],
-        )
-
-    @classmethod
-    def task_state(cls, obs):
-        return tuple(np.array(v) for v in cls.read(obs))
-
-    def _trig(self, q):
-        """Absolute link angles theta_i = q_1 + ... + q_i and their sines and cosines."""
-        q1, q2, q3 = q
-        t2 = q1 + q2
-        t3 = q1 + q2 + q3
-        return (
-            t3,
-            (math.sin(q1), math.sin(t2), math.sin(t3)),
-            (math.cos(q1), math.cos(t2), math.cos(t3)),
-        )
-
-    def _jacobian_rows(self, s, c):
-        """Rows (x, y) of the analytic Jacobian (docs/papers.md TN1); the phi row is (1, 1, 1)."""
-        a1, a2, a3 = self._a
-        s1, s12, s123 = s
-        c1, c12, c123 = c
-        jx = (-a1 * s1 - a2 * s12 - a3 * s123, -a2 * s12 - a3 * s123, -a3 * s123)
-        jy = (a1 * c1 + a2 * c12 + a3 * c123, a2 * c12 + a3 * c123, a3 * c123)
-        return jx, jy
-
-    def pose_velocity(self, q, dq) -> tuple[list, list]:
-        """Task pose (x, y, phi) [B.4-B.5] and velocity J q' of joint lists q, dq (floats;
-        the pose equals ``model.fk`` bitwise, the velocity ``model.jacobian(q) @ dq`` to
-        rounding)."""
-        a1, a2, a3 = self._a
-        t3, s, c = self._trig(q)
-        jx, jy = self._jacobian_rows(s, c)
-        d1, d2, d3 = dq
-        pose = [
-            self._base[0] + a1 * c[0] + a2 * c[1] + a3 * c[2],
-            self._base[1] + a1 * s[0] + a2 * s[1] + a3 * s[2],
-            t3,
-        ]
-        vel = [
-            jx[0] * d1 + jx[1] * d2 + jx[2] * d3,
-            jy[0] * d1 + jy[1] * d2 + jy[2] * d3,
-            d1 + d2 + d3,
-        ]
-        return pose, vel
-
-    def jacobian_dot_dq(self, q, dq) -> np.ndarray:
-        """J' q' of (x, y, phi) = sum_i a_i (cos, sin)(theta_i) with theta_i = q_1 + ... + q_i:
-        -sum_i a_i w_i^2 (cos, sin)(theta_i), w_i = theta_i', and 0 for phi."""
-        _, s, c = self._trig(np.asarray(q, float).tolist())
-        return np.array(self._jdot_dq(s, c, np.asarray(dq, float).tolist()))
-
-    def _jdot_dq(self, s, c, dq) -> list:
-        d1, d2, d3 = dq
-        w2 = (d1 * d1, (d1 + d2) ** 2, (d1 + d2 + d3) ** 2)
-        ax = ay = 0.0
-        for a_i, s_i, c_i, w_i in zip(self._a, s, c, w2, strict=True):
-            ax -= a_i * w_i * c_i
-            ay -= a_i * w_i * s_i
-        return [ax, ay, 0.0]
-
-    def torque_floats(self, obs, xdd, F) -> list:
-        """(7) for lists of floats xdd, F (q, dq read from the observation)."""
-        q, dq = _floats(obs["q"], 3), _floats(obs["dq"], 3)
-        _, s, c = self._trig(q)
-        jx, jy = self._jacobian_rows(s, c)
-        jdq = self._jdot_dq(s, c, dq)
-        J = (jx, jy, (1.0, 1.0, 1.0))
-        q1dd, q2dd, q3dd = solve3_floats(J, [xdd[i] - jdq[i] for i in range(3)])
-        m = self.model
-        H, C = m.mass_matrix(q).tolist(), m.coriolis_matrix(q, dq).tolist()
-        g = m.gravity(q).tolist()
-        d1, d2, d3 = dq
-        F1, F2, F3 = F
-        return [  # H qdd + C q' + D q' + g - J^T F, summed as model.inverse_dynamics does
-            H[j][0] * q1dd
-            + H[j][1] * q2dd
-            + H[j][2] * q3dd
-            + (C[j][0] * d1 + C[j][1] * d2 + C[j][2] * d3)
-            + self._D[j] * dq[j]
-            + g[j]
-            - (jx[j] * F1 + jy[j] * F2 + F3)
-            for j in range(3)
-        ]
-
-    def torque(self, obs, xdd, F):
-        return np.array(
-            self.torque_floats(
-                obs, np.asarray(xdd, float).tolist(), np.asarray(F, float).reshape(3).tolist()
-            )
-        )
-
-
 #: Named gain sets of the paper's figures (Figs. 5-8 of paper 003), each a baseline of the envs:
 #: name -> (schedule, readjust mode, gains).
 VARIANTS = {
@@ -510,31 +357,93 @@ VARIANTS = {
     "mass_switching_hold_max": ("mass_switching", "minimal", {"stop_hold": 0.0}),
     "mass_switching_readjust": ("mass_switching_readjust", "minimal", {}),
     "mass_switching_readjust_literal": ("mass_switching_readjust", "literal", {}),
-    **{
-        f"switching_Mmin_{str(m).replace('.', 'p')}": ("mass_switching", "minimal", {"M_min": m})
-        for m in (10.0, 5.0, 0.1, 0.01)
-    },
-    **{
-        f"switching_Mmin10_Mmax_{int(m)}": (
-            "mass_switching",
-            "minimal",
-            {"M_min": 10.0, "M_max": m},
-        )
-        for m in (20.0, 50.0, 100.0, 1000.0)
-    },
+    "switching_Mmin_10p0": ("mass_switching", "minimal", {"M_min": 10.0}),
+    "switching_Mmin_5p0": ("mass_switching", "minimal", {"M_min": 5.0}),
+    "switching_Mmin_0p1": ("mass_switching", "minimal", {"M_min": 0.1}),
+    "switching_Mmin_0p01": ("mass_switching", "minimal", {"M_min": 0.01}),
+    "switching_Mmin10_Mmax_20": ("mass_switching", "minimal", {"M_min": 10.0, "M_max": 20.0}),
+    "switching_Mmin10_Mmax_50": ("mass_switching", "minimal", {"M_min": 10.0, "M_max": 50.0}),
+    "switching_Mmin10_Mmax_100": ("mass_switching", "minimal", {"M_min": 10.0, "M_max": 100.0}),
+    "switching_Mmin10_Mmax_1000": ("mass_switching", "minimal", {"M_min": 10.0, "M_max": 1000.0}),
 }
 
 
-def _variant_factory(name: str):
+def _variant(env, name: str, gains: dict) -> ImpactImpedancePolicy:
+    """The policy of the gain set ``VARIANTS[name]``, ``gains`` overriding its preset."""
     schedule, mode, preset = VARIANTS[name]
-
-    def factory(env, **gains):
-        return ImpactImpedancePolicy(env, schedule, mode=mode, **{**preset, **gains})
-
-    factory.__name__ = f"make_{name}"
-    factory.__doc__ = f"Baseline {name!r}: schedule {schedule!r}, gains {preset}."
-    return factory
+    return ImpactImpedancePolicy(env, schedule, mode=mode, **{**preset, **gains})
 
 
-for _name in VARIANTS:
-    globals()[f"make_{_name}"] = _variant_factory(_name)
+def make_fixed(env, **gains) -> ImpactImpedancePolicy:
+    """Constant M_d = 10 kg, B_d (Fig. 7a)."""
+    return _variant(env, "fixed", gains)
+
+
+def make_fixed_light(env, **gains) -> ImpactImpedancePolicy:
+    """Constant M_d = 1 kg, ten times lighter (Fig. 7b)."""
+    return _variant(env, "fixed_light", gains)
+
+
+def make_mass_switching(env, **gains) -> ImpactImpedancePolicy:
+    """Switching (37), M_min = 1 kg and M_max = 10 kg, with the stop rule (Figs. 5, 7c, 8)."""
+    return _variant(env, "mass_switching", gains)
+
+
+def make_mass_switching_no_stop(env, **gains) -> ImpactImpedancePolicy:
+    """Switching (37) without the stop rule under noise (Fig. 8)."""
+    return _variant(env, "mass_switching_no_stop", gains)
+
+
+def make_mass_switching_hold_max(env, **gains) -> ImpactImpedancePolicy:
+    """Switching (37) that holds M_max once it stops, as the paper does (Fig. 8)."""
+    return _variant(env, "mass_switching_hold_max", gains)
+
+
+def make_mass_switching_readjust(env, **gains) -> ImpactImpedancePolicy:
+    """Switching (37) plus the "minimal" damping readjustment (ours; next to Fig. 7d)."""
+    return _variant(env, "mass_switching_readjust", gains)
+
+
+def make_mass_switching_readjust_literal(env, **gains) -> ImpactImpedancePolicy:
+    """Switching (37) plus the damping readjustment (50) as printed (Fig. 7d)."""
+    return _variant(env, "mass_switching_readjust_literal", gains)
+
+
+def make_switching_Mmin_10p0(env, **gains) -> ImpactImpedancePolicy:
+    """Switching with M_min = 10 kg, i.e. none (Figs. 5 and 6)."""
+    return _variant(env, "switching_Mmin_10p0", gains)
+
+
+def make_switching_Mmin_5p0(env, **gains) -> ImpactImpedancePolicy:
+    """Switching with M_min = 5 kg (Fig. 5)."""
+    return _variant(env, "switching_Mmin_5p0", gains)
+
+
+def make_switching_Mmin_0p1(env, **gains) -> ImpactImpedancePolicy:
+    """Switching with M_min = 0.1 kg (Fig. 5)."""
+    return _variant(env, "switching_Mmin_0p1", gains)
+
+
+def make_switching_Mmin_0p01(env, **gains) -> ImpactImpedancePolicy:
+    """Switching with M_min = 0.01 kg (Fig. 5)."""
+    return _variant(env, "switching_Mmin_0p01", gains)
+
+
+def make_switching_Mmin10_Mmax_20(env, **gains) -> ImpactImpedancePolicy:
+    """Switching with M_min = 10, M_max = 20 kg (Fig. 6)."""
+    return _variant(env, "switching_Mmin10_Mmax_20", gains)
+
+
+def make_switching_Mmin10_Mmax_50(env, **gains) -> ImpactImpedancePolicy:
+    """Switching with M_min = 10, M_max = 50 kg (Fig. 6)."""
+    return _variant(env, "switching_Mmin10_Mmax_50", gains)
+
+
+def make_switching_Mmin10_Mmax_100(env, **gains) -> ImpactImpedancePolicy:
+    """Switching with M_min = 10, M_max = 100 kg (Fig. 6)."""
+    return _variant(env, "switching_Mmin10_Mmax_100", gains)
+
+
+def make_switching_Mmin10_Mmax_1000(env, **gains) -> ImpactImpedancePolicy:
+    """Switching with M_min = 10, M_max = 1000 kg (Fig. 6)."""
+    return _variant(env, "switching_Mmin10_Mmax_1000", gains)

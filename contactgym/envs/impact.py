@@ -11,12 +11,15 @@ from __future__ import annotations
 import numpy as np
 from gymnasium import spaces
 
-from ..controllers.impedance import VARIANTS, PlanarArmPlant, SliderPlant
 from ..models.arms import PlanarA465Model, SliderModel
 from ..models.constraints import Plane
 from ..models.impact import Wall, impact_metrics, impedance_response
+from ..models.plants import PlanarArmPlant, SliderPlant
 from ..sim import ContactParameters, ContactSensor, PhysicsSettings, Robot, build_surface
 from .base import ContactEnv, torque_action_space, vector_box
+
+#: where the baselines are: the impedance law of paper 003, one named factory per gain set
+_IMPEDANCE = "contactgym.controllers.impedance:"
 
 #: nominal environment of paper 003 (docs/papers.md A23) and the randomisation ranges (ours)
 NOMINAL = {"K_e": 1.0e6, "B_e": 10.0, "v0": 0.1, "x_e": 0.0, "ff": 100.0}
@@ -41,7 +44,23 @@ class _ImpactEnv(ContactEnv):
     max_penetration = 0.05
     reset_option_keys = OPTION_KEYS
     playback_speed = 0.02  # slow motion x50: 0.3 s of impact in a 15 s clip
-    baselines = {name: f"contactgym.controllers.impedance:make_{name}" for name in VARIANTS}
+    baselines = {
+        "fixed": _IMPEDANCE + "make_fixed",
+        "fixed_light": _IMPEDANCE + "make_fixed_light",
+        "mass_switching": _IMPEDANCE + "make_mass_switching",
+        "mass_switching_no_stop": _IMPEDANCE + "make_mass_switching_no_stop",
+        "mass_switching_hold_max": _IMPEDANCE + "make_mass_switching_hold_max",
+        "mass_switching_readjust": _IMPEDANCE + "make_mass_switching_readjust",
+        "mass_switching_readjust_literal": _IMPEDANCE + "make_mass_switching_readjust_literal",
+        "switching_Mmin_10p0": _IMPEDANCE + "make_switching_Mmin_10p0",
+        "switching_Mmin_5p0": _IMPEDANCE + "make_switching_Mmin_5p0",
+        "switching_Mmin_0p1": _IMPEDANCE + "make_switching_Mmin_0p1",
+        "switching_Mmin_0p01": _IMPEDANCE + "make_switching_Mmin_0p01",
+        "switching_Mmin10_Mmax_20": _IMPEDANCE + "make_switching_Mmin10_Mmax_20",
+        "switching_Mmin10_Mmax_50": _IMPEDANCE + "make_switching_Mmin10_Mmax_50",
+        "switching_Mmin10_Mmax_100": _IMPEDANCE + "make_switching_Mmin10_Mmax_100",
+        "switching_Mmin10_Mmax_1000": _IMPEDANCE + "make_switching_Mmin10_Mmax_1000",
+    }
     band_pct = 5.0
 
     def __init__(

@@ -33,3 +33,11 @@ def solve3(A, b) -> np.ndarray:
 def floats3(v) -> tuple:
     """A 3-vector (array, list or tuple) as a sequence of plain floats (a tuple stays as is)."""
     return v if type(v) is tuple else np.asarray(v, float).tolist()
+
+
+def floats_n(value, n: int) -> list:
+    """An observation entry as a list of n floats (the fast path: a float64 array of shape
+    (n,), as the envs return)."""
+    if type(value) is np.ndarray and value.shape == (n,):
+        return value.tolist()
+    return np.asarray(value, float).reshape(n).tolist()

@@ -7,8 +7,8 @@ import re
 
 import numpy as np
 
-from ..controllers.impedance import SliderPlant
 from ..models.impact import Wall, sampled_response
+from ..models.plants import SliderPlant
 
 
 class _ExactStub:
