@@ -10,7 +10,6 @@ from gymnasium.utils.env_checker import check_env
 import contactgym
 from contactgym import make_baseline
 from contactgym.controllers.base import torque_to_action
-from contactgym.controllers.local_surface import LocalSurfaceEstimator
 from contactgym.controllers.surface_adaptive import (
     gain_bounded,
     regressor_W,
@@ -27,6 +26,7 @@ from contactgym.envs.surface_tracking import (
 )
 from contactgym.models.arms import PlanarA465Model
 from contactgym.models.constraints import Circle
+from contactgym.models.local_surface import LocalSurfaceEstimator
 from contactgym.models.projections import projections, rank1_projections
 from contactgym.models.trajectories import quintic, quintic_scalar
 

@@ -8,13 +8,9 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import contactgym
-from contactgym.controllers.teleoperation import (
-    KVS_RUNS,
-    MASTER_GAINS,
-    SLAVE_GAINS,
-    MasterSide,
-)
+from contactgym.controllers.teleoperation import KVS_RUNS
 from contactgym.envs.teleoperation import Channel, TeleoperationEnv, evaluation_cases
+from contactgym.models.teleoperation import MASTER_GAINS, SLAVE_GAINS, MasterSide
 
 ENV_ID = "contactgym/Teleoperation-v0"
 

@@ -1,8 +1,8 @@
 """Analytic controllers of the four papers, plain numpy (one module per law)."""
 
+from ..models.local_surface import LocalSurfaceEstimator
 from .base import Policy, torque_to_action
 from .free_motion import FreeMotionLaw, jacobian_transpose_torque, psi
-from .local_surface import LocalSurfaceEstimator
 
 __all__ = [
     "FreeMotionLaw",

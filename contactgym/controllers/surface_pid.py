@@ -25,10 +25,10 @@ import math
 
 import numpy as np
 
+from ..models.local_surface import LocalSurfaceEstimator
 from ..models.small import solve3
 from .base import Policy, torque_to_action
 from .free_motion import FreeMotionLaw
-from .local_surface import LocalSurfaceEstimator
 
 
 class ContactRecovery:

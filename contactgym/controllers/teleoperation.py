@@ -1,15 +1,14 @@
 """Bilateral teleoperation on an unknown surface (thesis ch. 4), plain numpy.
 
-Three pieces, each a small class:
-
 - :class:`SlaveLaw` — the slave law (4.11)-(4.14): PID in the tangent space and PI on force,
   with the local surface estimate (3.5)/(5.1) of :class:`LocalSurfaceEstimator`; the "paper"
   baseline (:class:`PaperSlave`) wraps it, and the env runs it itself when ``operator="agent"``.
-- :class:`MasterSide` — the virtual surface (4.4)-(4.5), the virtual force (4.7), the master
-  law (4.15)-(4.17) and, for ``operator="human"``, the closed loop master + human model
-  (4.8)-(4.10) in the reduced explicit form of thesis (A.66)-(A.68) (docs/papers.md TN8).
-- :class:`HumanIntent` — the operator's intended master path (thesis 5.2.2: 7 cm in x, then
-  7 cm in y, quintics (5.7); z on the virtual surface) and commanded force 2 + sin t (5.19).
+- :class:`HumanOperator` — the human model (4.8)-(4.10) as the operator policy of
+  ``operator="agent"`` (the "human_operator" baseline).
+
+The master side the env simulates (virtual surface and force, master law, the human model of
+``operator="human"``, the operator's intent) and the gain tables are plant-side models:
+:mod:`contactgym.models.teleoperation`.
 
 Sign conventions: the slave's measured force f_e is the force the sphere exerts on the slave tip
 (outward normal n = f_e/||f_e||, docs/papers.md T28), so J_phi = n^T J (3.5) and the slave pushes
@@ -19,14 +18,13 @@ minus sign); the env's agent action is the operator's *applied* torque, -tau_h.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
-from ..models.small import floats3, solve3
+from ..models.local_surface import SurfaceEstimate
+from ..models.small import norm3, solve3, tangent_part
+from ..models.teleoperation import SLAVE_GAIN_RANGES, SLAVE_GAINS
 from .base import Policy, torque_to_action
 from .free_motion import FreeMotionLaw
-from .local_surface import LocalSurfaceEstimator
 
 # ------------------------------------------------------------------------ hot-path math
 
@@ -39,34 +37,6 @@ def ik_velocity(kin, x, dx):
         return fused(x, dx)
     q = kin.ik(x)
     return q, solve3(kin.jacobian(q), dx)
-
-
-def norm3(v) -> float:
-    """||v|| of a 3-vector, the same value as np.linalg.norm (sqrt of the dot) at ~1/5 the cost."""
-    return math.sqrt(v.dot(v))
-
-
-def tangent_part(j, w) -> np.ndarray:
-    """Q w with Q = I - J_phi^+ J_phi of one constraint row j (2.19-2.21): w - j (j.w)/(j.j),
-    without forming Q."""
-    return w - j * (j.dot(w) / j.dot(j))
-
-
-class SurfaceEstimate(LocalSurfaceEstimator):
-    """:class:`LocalSurfaceEstimator` with a leaner :meth:`update` for ndarray inputs (the same
-    values: the norm is sqrt(f.f) as in np.linalg.norm, ~3 us a sample saved) that also keeps the
-    force magnitude ``mag``; smoothing, if set, goes through the parent."""
-
-    def update(self, x, force):
-        if self.smoothing > 0.0 or type(force) is not np.ndarray or type(x) is not np.ndarray:
-            self.mag = norm3(np.asarray(force, float))
-            return super().update(x, force)
-        mag = self.mag = math.sqrt(force.dot(force))
-        self.in_contact = mag > self.min_force
-        if self.in_contact:
-            self.normal = force / mag  # (3.5)
-        self._points.append(x.copy())
-        return self.normal, self.in_contact
 
 
 # ----------------------------------------------------------------------------- slave
@@ -189,46 +159,6 @@ class SlaveLaw:
         return np.array([j1 * c - w1, j2 * c - w2, j3 * c - w3])
 
 
-#: Published slave gains (the thesis gives none, docs/papers.md T15), chosen for the spatial A465
-#: table with the reflected motor inertia lumped into the links (tangent-space inertia
-#: 1.6-5.8 kg m^2 on the S3 path, H_33 = 1.85 kg m^2):
-#: - k_ps = 4000 (tangent natural frequency 26-50 rad/s). Stiffer is possible for the slave alone
-#:   (k_ps T^2 / H_33 = 0.002), but in the human-mode master-slave loop the master's normal motion
-#:   (lambda_v following lambda_s, its Cartesian image J_m J_phiv^+ not normal) enters the slave's
-#:   reference, which the tangent PID turns into normal force through the Euclidean Q_s: with
-#:   k_ps = 8000 or 16000 the k_vs = 120 run chatters at ~170 Hz from ~9.5 s on (contact lost);
-#:   4000 keeps the three trade-off runs in contact for the whole 15 s;
-#: - k_is from the Routh-Hurwitz bound of the tangent loop H s^3 + (k_vs + d) s^2 + k_ps s + k_is
-#:   at the lowest k_vs of the trade-off runs (10; joint damping d = 5 on the waist):
-#:   k_is < (k_vs + d) k_ps / H_max = 10400; 3000 keeps a factor 3.5 (the earlier 20000 made the
-#:   k_vs = 10 run diverge at 13 s with this inertia);
-#: - Theorem 4.1 (A.75): k_ps^2 >= 4 k_vs k_is for every k_vs used (k_vs <= 1333);
-#: - k_Fs = 30 1/s, a 33 ms force filter (A.24); k_vs = 60 mid-way between the trade-off runs.
-#: Only the normal integrator is pre-loaded (see :class:`SlaveLaw`), so the tangent PID meets the
-#: ~3 N m tangential gravity torque at the sphere top as the thesis's law does; that start is the
-#: transient in which the k_vs trade-off shows.
-SLAVE_GAINS = {
-    "k_ps": 4000.0,
-    "k_vs": 60.0,
-    "k_is": 3000.0,
-    "k_Fs": 30.0,
-    "recovery_kp": 2000.0,
-    "recovery_kv": 60.0,
-    "recovery_depth": 0.003,
-    "loss_samples": 3,
-}
-
-SLAVE_GAIN_RANGES = {
-    "k_ps": (0.0, 1e5),
-    "k_vs": (0.0, 1e3),
-    "k_is": (0.0, 1e6),
-    "k_Fs": (0.0, 500.0),
-    "recovery_kp": (0.0, 2e4),
-    "recovery_kv": (0.0, 1e3),
-    "recovery_depth": (0.0, 0.02),
-    "loss_samples": (1, 100),
-}
-
 #: The three k_vs values of the trade-off runs (thesis Fig. 5.19-5.20 give no values).
 KVS_RUNS = {"low": 10.0, "mid": 60.0, "high": 120.0}
 
@@ -275,258 +205,6 @@ def make_paper_kvs(level: str):
 
 make_paper_low_kvs = make_paper_kvs("low")
 make_paper_high_kvs = make_paper_kvs("high")
-
-
-# ---------------------------------------------------------------------------- master
-
-
-class HumanIntent:
-    """The operator's intended master motion and commanded force (thesis 5.2.2, docs/papers.md T14).
-
-    Master tip (master frame): x_d = c_m + (dx s(t; t0, t1), dy s(t; t1, t2), z_d), quintics
-    (5.7) with (t0, t1, t2) = (0, 5, 10) s by default, z_d on the virtual tangent plane
-    through x_m(t - tau) (4.4). Commanded force lambda_ds = 2 + sin t (5.19).
-    """
-
-    def __init__(self, start, dx=0.07, dy=0.07, times=(0.0, 5.0, 10.0)):
-        self.start = np.asarray(start, float)
-        self._start_xy = tuple(self.start.tolist())
-        self.dx, self.dy = float(dx), float(dy)
-        self.times = tuple(float(t) for t in times)
-
-    @staticmethod
-    def _scaling(t, t0, t1):
-        """quintic (5.7) s and ds/dt; outside [t0, t1] its exact held values (0, 0) / (1, 0)."""
-        if t <= t0:
-            return 0.0, 0.0
-        if t >= t1:
-            return 1.0, 0.0
-        # quintic_scalar(t - t0, t1 - t0) without its unused second derivative (same values)
-        tf = t1 - t0
-        u = min(max((t - t0) / tf, 0.0), 1.0)
-        return u**3 * (10 - 15 * u + 6 * u**2), 30 * u**2 * (1 - u) ** 2 / tf
-
-    def planar(self, t):
-        """(x, y) and their rates of the intended path, plain floats (x, y, dx, dy)."""
-        t0, t1, t2 = self.times
-        sx, dsx = self._scaling(t, t0, t1)
-        sy, dsy = self._scaling(t, t1, t2)
-        x0, y0, _ = self._start_xy
-        return x0 + self.dx * sx, y0 + self.dy * sy, self.dx * dsx, self.dy * dsy
-
-    def point(self, t, plane_point=None, normal=None):
-        """Intended tip point and velocity (3,), z on the plane (point, normal) if given."""
-        f = self.point_floats(t, plane_point, normal)
-        return np.array(f[:3]), np.array(f[3:])
-
-    def point_floats(self, t, plane_point=None, normal=None):
-        """:meth:`point` as one tuple of plain floats (x, y, z, dx, dy, dz)."""
-        x, y, dx, dy = self.planar(t)
-        if normal is None or abs(normal[2]) < 1e-6:
-            return x, y, self._start_xy[2], dx, dy, 0.0
-        n0, n1, n2 = normal.tolist() if type(normal) is np.ndarray else floats3(normal)
-        p0, p1, p2 = (
-            plane_point.tolist() if type(plane_point) is np.ndarray else floats3(plane_point)
-        )
-        z = p2 - (n0 * (x - p0) + n1 * (y - p1)) / n2
-        dz = -(n0 * dx + n1 * dy) / n2
-        return x, y, z, dx, dy, dz
-
-    @staticmethod
-    def force(t):
-        """lambda_ds = 2 + sin t (5.19), before the force scale k (:func:`sine_force`'s value)."""
-        return 2.0 + 1.0 * math.sin(1.0 * t)
-
-
-#: Master-side gains: human model (4.8), master law (4.15), virtual force (4.7); none is in the
-#: thesis. In ``operator="human"`` only ratios matter in the reduced loop: k_ph/k_vh = 40 1/s and
-#: k_ih/k_vh = 200 1/s^2 (A.80, stable for any positive values); force filter rate
-#: (k_Fiv + k_Fih)/(k_pv + k_fh) = 36 1/s (A.87). k_pv = 0.1 << k_fh: lambda_v* leans on the
-#: operator's smooth command; k_pv = 1 fed the measured slave force straight back into the master's
-#: normal motion, whose Cartesian image J_m J_phiv^+ is not normal, and the loop chattered (contact
-#: lost). zeta = 1 and w_n = 6000 rad/s: virtual stiffness w_n^2 tau = 3.6e4 (kinematic units),
-#: i.e. 0.28 mm of master normal motion per 10 N (w_n = 2500: 1.9 mm; 1e4: 0.17 mm).
-MASTER_GAINS = {
-    "k_vh": 1.0,
-    "k_ph": 40.0,
-    "k_ih": 200.0,
-    "k_fh": 1.0,
-    "k_Fih": 20.0,
-    "k_pv": 0.1,
-    "k_Fiv": 20.0,
-    "zeta": 1.0,
-    "omega_n": 6000.0,
-}
-
-#: Master gains for ``operator="agent"``, where (4.15)'s force term is a real force on the 60 g
-#: master (N per unit of lambda) and the operator's policy closes the loop. An operator that only
-#: holds a position leaves the master's normal motion to that term, which settles where
-#: lambda_v = lambda_s: the master then yields 1/(w_n^2 tau) per N of slave force, part of it
-#: tangential (the master's Cartesian mobility is not isotropic), and the slave turns tangential
-#: reference motion back into normal force (the Euclidean Q_s leaks the heavy slave's tangential
-#: torques into lambda_s). The loop gain scales with 1/w_n^2: with w_n = 6000 it is above 1 for the
-#: heavy A465 (contact lost within 0.05 s with the scripted operator and the human model, whatever
-#: k_pv, k_Fiv); w_n = 2e4 (2.5 um/N) is stable. k_pv = 0.01 keeps the master's virtual wall
-#: k_pv w_n^2 tau = 4000 N/m resolvable at 1 ms (w T ~ 0.26 for the master's 0.06 kg), k_Fiv = 0.5
-#: (integral time 20 ms). k_Fiv = 1 was chosen with the plant on the 1 ms grid; with the plant on
-#: the 0.1 ms grid (a true zero-order hold on the master) it beat against the "human_operator"
-#: policy's own force integral: a burst of |lambda_v - lambda_s| up to 70 N from 2 to 5 s of the
-#: S3 path (no contact loss, hidden by the end-of-run metrics). 0.75 and 0.5 run the 15 s clean on
-#: both grids; 0.5 keeps a factor 2. The human-model gains are unused in this mode.
-AGENT_MASTER_GAINS = {**MASTER_GAINS, "k_pv": 0.01, "k_Fiv": 0.5, "omega_n": 20000.0}
-
-
-class MasterSide:
-    """Virtual surface (4.4)-(4.5), virtual force (4.7) and master law (4.15)-(4.17).
-
-    Inputs are the master's own state and the slave force f_e received over the channel.
-
-    - Virtual surface: phi_v = J_phiv (q_m(t) - q_m(t - tau)) with J_phiv = (f_e^T/||f_e||) J_m
-      (4.4)-(4.5), evaluated in Cartesian form n^T (x_m(t) - x_m(t - tau)) by the foundation's
-      :class:`LocalSurfaceEstimator`.
-    - Virtual force (4.7): lambda_v = J_phiv dq_m + 2 zeta w_n phi_v + w_n^2 int phi_v. At each
-      first contact w_n^2 int phi_v = lambda_s, so lambda_v = lambda_s there (docs/papers.md T20).
-      Without contact lambda_v = 0, the master's normal motion stops and the integrators hold.
-    - Master law (4.15): tau_m = Y_m theta_m - J_phiv^T (k_pv dl_vs + k_Fiv dF_vs),
-      dl_vs = lambda_v - lambda_s, dF_vs = int dl_vs (4.16)-(4.17). :meth:`feedback_torque` is
-      the second term; the env supplies the model term Y_m theta_m.
-    - Human operator (:meth:`human_velocity`): with exact cancellation [4.1] + (4.8) + (4.15) give
-      the algebraic condition (A.66-A.68); its projections give the explicit ODE of
-      docs/papers.md TN8, dq_m = Q_v [dq_d - (k_ph q~_m + k_ih int q~_m)/k_vh] + J_phiv^+ v_n, where
-      the normal rate v_n makes lambda_v equal lambda_v* = [k_pv l_s + k_fh k l_ds - k_Fiv dF_vs -
-      k_Fih dF_vd] / (k_pv + k_fh). v_n is solved for lambda_v at the *next* sample (an implicit
-      step of the explicit v_n = lambda_v* - 2 zeta w_n phi_v - w_n^2 int phi_v): the explicit step
-      is unstable for w_n T > 0.5 because phi_v is itself a backward difference.
-    """
-
-    def __init__(self, kinematics, dt, gains, force_scale=10.0, delay_steps=1, min_force=0.05):
-        self.kin = kinematics
-        self.dt = float(dt)
-        self.g = dict(gains)
-        self.k = float(force_scale)
-        self.estimator = SurfaceEstimate(delay_steps, min_force)
-
-    def reset(self, x0, normal0) -> None:
-        self.estimator.reset(x0, normal0)
-        self.int_phi = 0.0
-        self.dF_vs = 0.0
-        self.dF_vd = 0.0
-        self.int_q = np.zeros(3)
-        self.was_contact = False
-        self.lam_v = 0.0
-        self.phi_v = 0.0
-        self.jf = None  # J_phiv (4.5), one row, plain floats
-
-    @property
-    def J(self) -> np.ndarray:
-        """The master's Jacobian at the last sensed q_m, (3, 3)."""
-        return np.array(self.Jf).reshape(3, 3)
-
-    @property
-    def j(self) -> np.ndarray:
-        """J_phiv = n^T J_m (4.5) of the last sample, (3,)."""
-        return np.array(self.jf)
-
-    def sense(self, q, dq, force) -> float:
-        """Update the virtual surface and force from the master state and received f_e.
-
-        Returns lambda_v (4.7). Keeps the master's tip ``x`` (array) and, in plain floats, ``xf``
-        and the Jacobian row by row ``Jf`` for the env's workspace map."""
-        T, zeta, wn = self.dt, self.g["zeta"], self.g["omega_n"]
-        kin = self.kin
-        if hasattr(kin, "fk_jacobian_floats"):
-            f = kin.fk_jacobian_floats(*q.tolist())
-        else:
-            f = tuple(kin.fk(q).tolist()) + tuple(kin.jacobian(q).ravel().tolist())
-        self.xf, self.Jf = f[:3], f[3:]
-        x = self.x = np.array(self.xf)
-        n, contact = self.estimator.update(x, force)  # (4.5) normal from the slave's force
-        self.contact = contact
-        self.lam_s = self.estimator.mag
-        n1, n2, n3 = n.tolist()
-        a, b, c, d, e, g_, h, i, k = self.Jf
-        j1, j2, j3 = n1 * a + n2 * d + n3 * h, n1 * b + n2 * e + n3 * i, n1 * c + n2 * g_ + n3 * k
-        self.jf = (j1, j2, j3)  # (4.5) J_phiv = n^T J_m
-        x1, x2, x3 = self.xf
-        p1, p2, p3 = self.estimator.delayed_point.tolist()
-        self.phi_v = n1 * (x1 - p1) + n2 * (x2 - p2) + n3 * (x3 - p3)  # (4.4)
-        if not contact:
-            # no force, no virtual force; the virtual-surface state is held for re-contact
-            self.lam_v = 0.0
-            return 0.0
-        if not self.was_contact:
-            # docs/papers.md T20: lambda_v = lambda_s at first contact
-            self.int_phi = self.lam_s / wn**2
-            self.was_contact = True
-        else:
-            self.int_phi += T * self.phi_v
-        v1, v2, v3 = dq.tolist()
-        self.lam_v = (
-            (j1 * v1 + j2 * v2 + j3 * v3) + 2 * zeta * wn * self.phi_v + wn**2 * self.int_phi
-        )
-        return self.lam_v
-
-    def update_force_integrals(self, lam_cmd) -> None:
-        """dF_vs (4.17) and dF_vd (4.10), lam_cmd = k lambda_ds."""
-        if self.contact:
-            self.dF_vs += self.dt * (self.lam_v - self.lam_s)
-            self.dF_vd += self.dt * (self.lam_v - lam_cmd)
-
-    def feedback_torque(self) -> np.ndarray:
-        """-J_phiv^T (k_pv dl_vs + k_Fiv dF_vs), the force part of (4.15)."""
-        if not self.contact:
-            return np.zeros(3)
-        g = self.g
-        return -self.j * (g["k_pv"] * (self.lam_v - self.lam_s) + g["k_Fiv"] * self.dF_vs)
-
-    def human_torque(self, q, dq, q_d, dq_d, lam_cmd) -> np.ndarray:
-        """tau_h of the human model (4.8) with the [CORR] transpose (docs/papers.md T17)."""
-        g = self.g
-        w = g["k_vh"] * (dq - dq_d) + g["k_ph"] * (q - q_d) + g["k_ih"] * self.int_q
-        tau = tangent_part(self.j, w)
-        if self.contact:
-            tau = tau + self.j * (g["k_fh"] * (self.lam_v - lam_cmd) + g["k_Fih"] * self.dF_vd)
-        return tau
-
-    def lambda_star(self, lam_cmd) -> float:
-        g = self.g
-        num = (
-            g["k_pv"] * self.lam_s
-            + g["k_fh"] * lam_cmd
-            - g["k_Fiv"] * self.dF_vs
-            - g["k_Fih"] * self.dF_vd
-        )
-        return num / (g["k_pv"] + g["k_fh"])
-
-    def human_velocity(self, q, q_d, dq_d, lam_cmd) -> np.ndarray:
-        """Master joint velocity of the reduced closed loop (docs/papers.md TN8), (3,)."""
-        return np.array(self.human_velocity_floats(q, q_d, dq_d, lam_cmd))
-
-    def human_velocity_floats(self, q, q_d, dq_d, lam_cmd) -> tuple:
-        """:meth:`human_velocity` as a tuple of three plain floats."""
-        g, T, zeta, wn = self.g, self.dt, self.g["zeta"], self.g["omega_n"]
-        k_ph, k_ih, k_vh = g["k_ph"], g["k_ih"], g["k_vh"]
-        # in plain floats, component by component (a dozen 3-vector operations per sample)
-        q1, q2, q3 = q.tolist()
-        d1, d2, d3 = floats3(q_d)
-        e1, e2, e3 = q1 - d1, q2 - d2, q3 - d3
-        i1, i2, i3 = self.int_q.tolist()
-        i1, i2, i3 = i1 + T * e1, i2 + T * e2, i3 + T * e3
-        self.int_q = np.array([i1, i2, i3])
-        v1, v2, v3 = floats3(dq_d)
-        w1 = v1 - (k_ph * e1 + k_ih * i1) / k_vh
-        w2 = v2 - (k_ph * e2 + k_ih * i2) / k_vh
-        w3 = v3 - (k_ph * e3 + k_ih * i3) / k_vh
-        v_n = 0.0
-        if self.contact:
-            # lambda_v(t + T) = v_n (1 + 2 zeta w_n T + w_n^2 T^2) + w_n^2 int phi_v(t) = lambda*
-            v_n = (self.lambda_star(lam_cmd) - wn**2 * self.int_phi) / (
-                1.0 + 2 * zeta * wn * T + (wn * T) ** 2
-            )
-        # Q_v w + J_phiv^+ v_n = w + J_phiv^+ (v_n - J_phiv w) (2.19-2.21), one row J_phiv = j
-        j1, j2, j3 = self.jf
-        c = (v_n - (j1 * w1 + j2 * w2 + j3 * w3)) / (j1 * j1 + j2 * j2 + j3 * j3)
-        return w1 + j1 * c, w2 + j2 * c, w3 + j3 * c
 
 
 # ------------------------------------------------------------------ operator baseline

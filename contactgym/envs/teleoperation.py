@@ -77,7 +77,8 @@ max_episode_steps=N)`` with N the episode's length (or -1: no TimeLimit), else `
 ``operator`` ("human"|"agent"), ``delay_ms`` (>= 0, multiple of 1 ms), ``packet_loss``
 ([0, 1)), ``duration`` (s), ``workspace_scale`` (> 0), ``master_gains``/``slave_gains``
 (overrides of ``SLAVE_GAINS`` and of ``MASTER_GAINS`` for ``"human"``, ``AGENT_MASTER_GAINS``
-for ``"agent"``: w_n = 2e4, k_pv = 0.01, k_Fiv = 0.5, see their comments), ``render_mode``,
+for ``"agent"``: w_n = 2e4, k_pv = 0.01, k_Fiv = 0.5, see their comments in
+:mod:`contactgym.models.teleoperation`), ``render_mode``,
 ``physics``. Reset options:
 ``delay_ms``, ``packet_loss``, ``surface`` ({"kind": "sphere", "center", "radius"}),
 ``start_gap`` (m, start the slave that far above the sphere top; default 0).
@@ -142,20 +143,19 @@ from collections import deque
 import numpy as np
 from gymnasium import spaces
 
-from ..controllers.teleoperation import (
+from ..metrics import contact_losses, tail
+from ..models.arms import AnthropomorphicModel, haptic_master_spec, spatial_a465_spec
+from ..models.constraints import Sphere, surface_from_dict
+from ..models.small import norm3
+from ..models.teleoperation import (
     AGENT_MASTER_GAINS,
     MASTER_GAINS,
     SLAVE_GAINS,
     HumanIntent,
     MasterSide,
-    SlaveLaw,
-    norm3,
 )
-from ..metrics import contact_losses, tail
-from ..models.arms import AnthropomorphicModel, haptic_master_spec, spatial_a465_spec
-from ..models.constraints import Sphere, surface_from_dict
 from ..sim import ContactParameters, ContactSensor, PhysicsSettings, Robot, build_surface
-from .base import ContactEnv, torque_action_space, vector_box
+from .base import ContactEnv, resolve_factory, torque_action_space, vector_box
 
 SPHERE = {"kind": "sphere", "center": [0.45, 0.0, 0.1], "radius": 0.15}  # thesis 5.18
 SLAVE_BASE = (0.0, 0.0, 0.0)
@@ -267,6 +267,9 @@ class TeleoperationEnv(ContactEnv):
         "paper_high_kvs": "contactgym.controllers.teleoperation:make_paper_high_kvs",
         "human_operator": "contactgym.controllers.teleoperation:make_human_operator",
     }
+    #: the slave's law, the "paper" baseline's, which the env runs itself with operator="agent"
+    #: (named like the baselines: envs compose controllers without importing them)
+    slave_law = "contactgym.controllers.teleoperation:SlaveLaw"
     reset_option_keys = frozenset({"delay_ms", "packet_loss", "surface", "start_gap"})
     camera = {"eye": (1.3, -0.9, 0.9), "target": (0.3, 0.3, 0.2), "up": (0.0, 0.0, 1.0)}
     playback_speed = 1.0
@@ -373,7 +376,7 @@ class TeleoperationEnv(ContactEnv):
         self.intent = HumanIntent(self.master_neutral, 0.07, 0.07)
         self.internal_slave = None
         if self.operator == "agent":
-            self.internal_slave = SlaveLaw(
+            self.internal_slave = resolve_factory(self.slave_law)(
                 self.slave_model, T, self.slave_gains, self.start_point, self.normal0
             )
         self._master_tau = np.zeros(3)

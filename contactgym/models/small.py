@@ -41,3 +41,14 @@ def floats_n(value, n: int) -> list:
     if type(value) is np.ndarray and value.shape == (n,):
         return value.tolist()
     return np.asarray(value, float).reshape(n).tolist()
+
+
+def norm3(v) -> float:
+    """||v|| of a 3-vector, the same value as np.linalg.norm (sqrt of the dot) at ~1/5 the cost."""
+    return math.sqrt(v.dot(v))
+
+
+def tangent_part(j, w) -> np.ndarray:
+    """Q w with Q = I - J_phi^+ J_phi of one constraint row j (2.19-2.21): w - j (j.w)/(j.j),
+    without forming Q."""
+    return w - j * (j.dot(w) / j.dot(j))
