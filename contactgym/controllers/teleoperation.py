@@ -196,15 +196,14 @@ def make_paper(env, **gains) -> PaperSlave:
     return PaperSlave(env, **gains)
 
 
-def make_paper_kvs(level: str):
-    def factory(env, **gains):
-        return PaperSlave(env, **{"k_vs": KVS_RUNS[level], **gains})
-
-    return factory
+def make_paper_low_kvs(env, **gains) -> PaperSlave:
+    """The slave law with the low k_vs of the damping trade-off (thesis Figs. 5.19-5.20)."""
+    return PaperSlave(env, **{"k_vs": KVS_RUNS["low"], **gains})
 
 
-make_paper_low_kvs = make_paper_kvs("low")
-make_paper_high_kvs = make_paper_kvs("high")
+def make_paper_high_kvs(env, **gains) -> PaperSlave:
+    """The slave law with the high k_vs of the damping trade-off (thesis Figs. 5.19-5.20)."""
+    return PaperSlave(env, **{"k_vs": KVS_RUNS["high"], **gains})
 
 
 # ------------------------------------------------------------------ operator baseline
