@@ -1,4 +1,5 @@
-"""What a controller may know: robot models, constraints, projections, trajectories (numpy)."""
+"""Plain-numpy models: robots, constraints, projections, trajectories (what a controller may
+know), and the plant-side models the envs simulate with (impact plants, teleoperator master)."""
 
 from .arms import (
     ROBOTS,
