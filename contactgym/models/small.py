@@ -33,3 +33,22 @@ def solve3(A, b) -> np.ndarray:
 def floats3(v) -> tuple:
     """A 3-vector (array, list or tuple) as a sequence of plain floats (a tuple stays as is)."""
     return v if type(v) is tuple else np.asarray(v, float).tolist()
+
+
+def floats_n(value, n: int) -> list:
+    """An observation entry as a list of n floats (the fast path: a float64 array of shape
+    (n,), as the envs return)."""
+    if type(value) is np.ndarray and value.shape == (n,):
+        return value.tolist()
+    return np.asarray(value, float).reshape(n).tolist()
+
+
+def norm3(v) -> float:
+    """||v|| of a 3-vector, the same value as np.linalg.norm (sqrt of the dot) at ~1/5 the cost."""
+    return math.sqrt(v.dot(v))
+
+
+def tangent_part(j, w) -> np.ndarray:
+    """Q w with Q = I - J_phi^+ J_phi of one constraint row j (2.19-2.21): w - j (j.w)/(j.j),
+    without forming Q."""
+    return w - j * (j.dot(w) / j.dot(j))
