@@ -32,9 +32,9 @@ from importlib import import_module
 
 import gymnasium as gym
 import numpy as np
-import pybullet
 
 import contactgym
+from contactgym.sim.bullet import pybullet  # the module, imported without its build-time print
 
 #: The throughput targets (README, Throughput): overhead ratio with random actions, with the
 #: baseline, creation time (s)
