@@ -67,16 +67,17 @@ class TimeLimitMetrics(gym.Wrapper, gym.utils.RecordConstructorArgs):
         return obs, reward, terminated, truncated, info
 
     def _check_length(self) -> None:
-        spec = self.env.spec
-        limit = spec.max_episode_steps if spec is not None else None
-        if limit is None or limit != MAX_EPISODE_STEPS.get(spec.id):
+        env_spec = self.env.spec
+        limit = None if env_spec is None else env_spec.max_episode_steps
+        if limit is None or limit != MAX_EPISODE_STEPS.get(env_spec.id):
             return  # no TimeLimit, or one the caller chose
         length = self.env.unwrapped.episode_length()
         if length is not None and length > limit:
             raise ValueError(
-                f"this {spec.id} episode lasts {length} control steps, more than the registered "
-                f"max_episode_steps={limit} (the longest episode of the default arguments): "
-                f"make it with gymnasium.make({spec.id!r}, ..., max_episode_steps={length}), "
+                f"this {env_spec.id} episode lasts {length} control steps, more than the "
+                f"registered max_episode_steps={limit} (the longest episode of the default "
+                "arguments): "
+                f"make it with gymnasium.make({env_spec.id!r}, ..., max_episode_steps={length}), "
                 "or max_episode_steps=-1 for no TimeLimit"
             )
 

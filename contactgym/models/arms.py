@@ -804,7 +804,7 @@ class SliderModel(ArmModel):
         return np.array([x[0] - self.base_xyz[0] - self.tip_offset])
 
 
-#: Every robot with its URDF file name, its spec factory and its model class.
+#: Every robot with its URDF file name, its ChainSpec factory and its model class.
 ROBOTS = {
     "a465_planar": (planar_a465_spec, lambda: PlanarA465Model()),
     "a465_spatial": (spatial_a465_spec, lambda: AnthropomorphicModel(spatial_a465_spec())),
