@@ -661,6 +661,13 @@ def write_tables(rows, out: Path, config: dict, swept: list[str], best) -> None:
     (out / "sweep.md").write_text("\n".join(lines) + "\n")
 
 
+def wants_log_axis(values) -> bool:
+    """Whether a metric reads better on a log axis: all finite values positive and spanning more
+    than two decades (an error that blows up under some conditions and not others)."""
+    finite = [v for v in values if math.isfinite(v)]
+    return bool(finite) and min(finite) > 0 and max(finite) > 100 * min(finite)
+
+
 def plot(rows, out: Path, config: dict, spaces: dict) -> Path | None:
     """``sweep.png``: the metric of every finished trial against each swept parameter."""
     metric = config["metric"]
@@ -673,6 +680,7 @@ def plot(rows, out: Path, config: dict, spaces: dict) -> Path | None:
     import matplotlib.pyplot as plt
 
     params = list(spaces) or ["trial"]
+    log_y = wants_log_axis([r[metric] for r in done])
     fig, axes = plt.subplots(1, len(params), figsize=(4 * len(params), 3.4), squeeze=False)
     for ax, param in zip(axes[0], params, strict=True):
         x = [r[param] for r in done]
@@ -688,6 +696,8 @@ def plot(rows, out: Path, config: dict, spaces: dict) -> Path | None:
             ax.set_xlim(-0.5, len(labels) - 0.5)
         ax.set_xlabel(param)
         ax.set_ylabel(metric)
+        if log_y:
+            ax.set_yscale("log")
     fig.suptitle(f"{out.name}: {metric} ({config['mode']}) per trial")
     fig.tight_layout()
     path = out / "sweep.png"

@@ -290,3 +290,18 @@ def test_evaluate_trial_averages_the_seeds_of_a_baseline(tmp_path):
     # the walls drawn are environment parameters: in the episodes, not among the metrics
     assert not {"K_e", "B_e", "v0"} & set(result)
     assert episodes[0]["episode_params"]["K_e"] != episodes[1]["episode_params"]["K_e"]
+
+
+@pytest.mark.parametrize(
+    "values, log",
+    [
+        ([0.03, 2.0, 4300.0], True),  # the robustness grid: blown-up and tracked errors
+        ([1.0, 50.0], False),  # under two decades
+        ([0.0, 5.0, 900.0], False),  # a zero has no log
+        ([-1.0, 5.0, 900.0], False),
+        ([0.1, float("inf"), 30.0], True),  # non-finite values are not plotted
+        ([], False),
+    ],
+)
+def test_sweep_plot_uses_a_log_axis_only_over_decades_of_positive_values(values, log):
+    assert sweep.wants_log_axis(values) is log
