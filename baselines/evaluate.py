@@ -91,6 +91,17 @@ def regime(case: dict) -> str:
     return case.get("conditions", "ideal")
 
 
+def identity(env_id: str, case: dict, seed: int) -> dict:
+    """What names an episode in every record: env, scenario, baseline, conditions, seed."""
+    return {
+        "env": env_id,
+        "scenario": case["scenario"],
+        "baseline": case["baseline"],
+        "conditions": regime(case),
+        "seed": seed,
+    }
+
+
 def cases_for(env_id: str, quick: bool) -> list[dict]:
     """The env module's cases; a module holding several envs tags each case with "env_id"."""
     module = env_module(env_id)
@@ -587,16 +598,7 @@ class _Store:
             np.savez_compressed(tmp, **log)
             os.replace(tmp, self._log_path(key))
         record = jsonable(
-            {
-                "key": key,
-                "env": env_id,
-                "scenario": case["scenario"],
-                "baseline": case["baseline"],
-                "conditions": regime(case),
-                "seed": seed,
-                "metrics": metrics,
-                "wall_s": wall,
-            }
+            {"key": key, **identity(env_id, case, seed), "metrics": metrics, "wall_s": wall}
         )
         with self.lines.open("a") as f:
             f.write(json.dumps(record) + "\n")
@@ -671,11 +673,7 @@ def main(argv=None) -> int:
         r = done[key]
         metrics = from_jsonable(r["metrics"])
         record = {
-            "env": env_id,
-            "scenario": case["scenario"],
-            "baseline": case["baseline"],
-            "conditions": regime(case),
-            "seed": seed,
+            **identity(env_id, case, seed),
             "metrics": metrics,
             "paper": case.get("paper", {}),
             "wall_s": r["wall_s"],

@@ -161,8 +161,31 @@ def test_encoder_kernels():
     assert v == pytest.approx([1.0, 0.0], abs=1e-9)
     with pytest.raises(ValueError):
         FilteredDifference(1e-3, 0.0)
+    with pytest.raises(ValueError, match="exactly one"):
+        FilteredDifference(1e-3)
     rng = np.random.default_rng(0)
     assert Range(2.0, 2.0).draw(rng) == 2.0
+
+
+def test_filtered_difference_time_constant_on_arrays_and_retuned():
+    """Given a time constant tau, a = T / (T + tau) (the backward-Euler form the cooperative
+    numdiff law uses); on float64 arrays the filter gives the list form's values bitwise, and
+    ``tune`` changes the cut-off without touching the state."""
+    T, tau = 0.009, 0.02
+    p = np.random.default_rng(1).normal(size=(50, 3)).cumsum(axis=0)
+    on_lists, on_arrays = (FilteredDifference(T, time_constant=tau) for _ in range(2))
+    assert on_lists.alpha == T / (T + tau)
+    on_lists.reset(p[0].tolist())
+    assert on_arrays.reset(p[0]).tolist() == [0.0, 0.0, 0.0]
+    for k in range(1, 50):
+        if k == 25:
+            for f in (on_lists, on_arrays):
+                f.tune(time_constant=0.0)  # the plain backward difference from here
+                assert f.alpha == 1.0
+        assert on_arrays.update(p[k]).tolist() == on_lists.update(p[k].tolist())
+    assert on_lists.velocity == pytest.approx(((p[49] - p[48]) / T).tolist(), rel=1e-12)
+    with pytest.raises(ValueError, match="time_constant"):
+        FilteredDifference(T, time_constant=-1.0)
 
 
 # ------------------------------------------------------------------ every registered env

@@ -18,7 +18,6 @@ from contactgym.controllers.cooperative_observer import (
     PAPER_GAINS,
     CooperativeArmLaw,
     CooperativeObserverPolicy,
-    ForceLowPass,
     SensorTare,
     force_cutoff_hz,
 )
@@ -40,6 +39,7 @@ from contactgym.models.arms import (
     spatial_a255_spec,
     spatial_a465_spec,
 )
+from contactgym.models.filters import LowPass
 from contactgym.models.projections import projections, projections_dot
 
 ENV_ID = "contactgym/CooperativeGrasp-v0"
@@ -580,14 +580,14 @@ def test_baselines_read_the_nominal_conditions_only():
 
 def test_force_cutoff_and_low_pass():
     """The cut-off brings white noise of std sigma to the target std: a / (2 - a) sigma^2 =
-    target^2 (checked on samples through ForceLowPass), with a floor; none at sigma <= target."""
+    target^2 (checked on samples through LowPass), with a floor; none at sigma <= target."""
     T = 0.009
     assert force_cutoff_hz(0.1, 0.1, 1.0, T) == 0.0 and force_cutoff_hz(0.0, 0.1, 1.0, T) == 0.0
     fc = force_cutoff_hz(0.5, 0.1, 0.0, T)
-    a = ForceLowPass(T, fc).alpha
+    a = LowPass(T, fc).alpha
     assert a / (2 - a) * 0.5**2 == pytest.approx(0.1**2, rel=1e-12)
     assert force_cutoff_hz(0.5, 0.1, 3.0, T) == 3.0
-    lp = ForceLowPass(T, fc)
+    lp = LowPass(T, fc)
     x = np.random.default_rng(0).normal(0.0, 0.5, (20000, 2))
     y = np.array([lp.update(row) for row in x.tolist()])
     assert y[0].tolist() == x[0].tolist()  # starts at its first sample

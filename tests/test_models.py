@@ -52,6 +52,40 @@ def test_model_matches_pybullet(name, rng):
         world.close()
 
 
+def test_set_joint_damping_is_what_the_arm_feels_and_what_inverse_dynamics_adds():
+    """Raising the joints' damping by d_x (as the motor dynamics do) gives the step a torque
+    of -d_x dq would (bitwise), and Robot.damping, which inverse_dynamics adds, follows."""
+    spec_fn, _ = ROBOTS["a465_planar"]
+    q0, dq0 = np.array([0.3, -0.5, 0.4]), np.array([0.5, -0.4, 0.8])
+    extra = np.array([30.0, 20.0, 10.0])
+    after = {}
+    for mode in ("damping", "torque"):
+        world = World(PhysicsSettings(gravity=spec_fn().gravity))
+        try:
+            robot = Robot(world, "a465_planar", q0=q0)
+            robot.reset_state(q0, dq0)
+            D = robot.damping.copy()
+            if mode == "damping":
+                robot.set_joint_damping(D + extra)
+                assert robot.damping.tolist() == (D + extra).tolist()
+                tau = robot.inverse_dynamics(q0, dq0, np.zeros(3))
+                robot.set_joint_damping(D)
+                assert tau - robot.inverse_dynamics(q0, dq0, np.zeros(3)) == pytest.approx(
+                    extra * dq0, rel=1e-12
+                )
+                robot.set_joint_damping(D + extra)
+                robot.set_torques(np.zeros(3))
+            else:
+                robot.set_torques(-extra * dq0)
+            world.step()
+            after[mode] = robot.state_lists()[1]
+            with pytest.raises(ValueError, match="damping"):
+                robot.set_joint_damping([1.0, -1.0, 0.0])
+        finally:
+            world.close()
+    assert after["damping"] == after["torque"]
+
+
 def _twisted_chain():
     """A made-up chain with rotated joint origins, an oblique axis and a prismatic joint (the
     shipped robots have none of these)."""

@@ -20,7 +20,8 @@ In free motion (before the grasp and after the release) Q = I and J_phi = 0 (doc
 
 ``velocity="numdiff"`` is the comparison of the paper's introduction: the same law fed with a
 filtered backward difference of q instead of the observer (q^ = q, z = 0, q'_o = q^' = the
-filtered difference).
+filtered difference: :class:`~contactgym.models.filters.FilteredDifference` with the time constant
+``velocity_filter_tc``, a = T / (T + tau)).
 
 H q''_r + C(q, q'_r) q'_r + D q'_r + g is the model's recursive Newton-Euler inverse dynamics:
 the product C(q, v) v is the same for every factorisation of the Coriolis terms, so this equals
@@ -39,11 +40,11 @@ conditions both are off and the law is the paper's exactly:
   full schedule, seed 0: 15.8 mm RMS of pad error without the tare, 1.2 mm with it).
 - **force low-pass** (``force_noise`` above ``force_filter_noise``): (21) feeds lam through to
   the torque (lam_d + zeta / B = lam - A w), so sensor noise goes one to one into the squeeze.
-  A first-order low-pass (:class:`ForceLowPass`) with the cut-off of :func:`force_cutoff_hz`
-  brings the rated noise down to ``force_filter_noise`` (0.1 N, the ideal profile's sensor,
-  which the paper's gains run on unfiltered), but not below ``force_cutoff_min_hz`` (1 Hz):
-  below it the lag inside the force loop costs more than the noise (:data:`SENSOR_GAINS`). The
-  0.5 N hardware sensor gets 1.41 Hz.
+  A first-order low-pass (:class:`~contactgym.models.filters.LowPass`) with the cut-off of
+  :func:`force_cutoff_hz` brings the rated noise down to ``force_filter_noise`` (0.1 N, the
+  ideal profile's sensor, which the paper's gains run on unfiltered), but not below
+  ``force_cutoff_min_hz`` (1 Hz): below it the lag inside the force loop costs more than the
+  noise (:data:`SENSOR_GAINS`). The 0.5 N hardware sensor gets 1.41 Hz.
 """
 
 from __future__ import annotations
@@ -52,6 +53,7 @@ import math
 
 import numpy as np
 
+from ..models.filters import FilteredDifference, LowPass
 from ..models.small import solve3
 from .base import Policy, torque_to_action
 
@@ -115,20 +117,6 @@ def force_cutoff_hz(sigma: float, target: float, floor_hz: float, period: float)
     return max(floor_hz, -math.log1p(-a) / (2.0 * math.pi * period))
 
 
-class ForceLowPass:
-    """First-order low-pass of sampled forces, y_k = y_{k-1} + a (x_k - y_{k-1}) with
-    a = 1 - exp(-2 pi f_c T) (the exact discretisation); it starts at its first sample."""
-
-    def __init__(self, period: float, cutoff_hz: float):
-        self.alpha = 1.0 - math.exp(-2.0 * math.pi * cutoff_hz * period)
-        self.y = None
-
-    def update(self, x) -> list:
-        a, y = self.alpha, self.y
-        self.y = list(x) if y is None else [yi + a * (xi - yi) for xi, yi in zip(x, y, strict=True)]
-        return self.y
-
-
 class CooperativeArmLaw:
     """The controller-observer of one arm (index i of paper 000 dropped).
 
@@ -156,6 +144,7 @@ class CooperativeArmLaw:
         self.dt = float(dt)
         self.velocity = velocity
         self.filter_tc = float(filter_tc)
+        self._numdiff = None
         self.set_gains(gains)
         self.q_hat = None
         self._ref_key = self._ref = None  # the last reference and its joint-space image
@@ -173,7 +162,8 @@ class CooperativeArmLaw:
         self.K_F, self.xi, self.xi_bar = float(g["K_F"]), float(g["xi"]), float(g["xi_bar"])
         self.A, self.B, self.beta = float(g["A"]), float(g["B"]), float(g["beta"])
         self._eA = float(np.exp(-self.A * T))  # exact discretisation of the filter (12)
-        self._alpha = T / (T + self.filter_tc)  # "numdiff" low-pass
+        if self._numdiff is not None:  # "numdiff": the difference's low-pass, running
+            self._numdiff.tune(time_constant=self.filter_tc)
 
     def reset(self, q0):
         """Initial q^ = q(0), v = 0 (docs/papers.md AN3); free motion, w = dF = 0."""
@@ -184,8 +174,9 @@ class CooperativeArmLaw:
         self.w = 0.0  # force filter state (12)
         self.dF = 0.0  # force integral (11)
         self.constrained = False
-        self._q_prev = self.q_hat.copy()  # "numdiff": the last q and the filtered difference
-        self._dq_filt = np.zeros(3)
+        # "numdiff": the backward difference of q through a low-pass of time constant filter_tc
+        self._numdiff = FilteredDifference(self.dt, time_constant=self.filter_tc)
+        self._numdiff.reset(self.q_hat)
 
     def references(self, x_d, dx_d, ddx_d):
         """q_d = IK(x_d), q'_d = J^-1 x'_d, q''_d = J^-1 (x''_d - J' q'_d) (docs/papers.md AN1),
@@ -210,9 +201,9 @@ class CooperativeArmLaw:
             z = q - self.q_hat  # (6)
             dq_hat = self.v + self._L_kd * z  # (23)
             return self.q_hat, dq_hat, dq_hat - self.Lambda * z, z  # (15)
-        self._dq_filt = self._dq_filt + self._alpha * ((q - self._q_prev) / self.dt - self._dq_filt)
-        self._q_prev = self.q_hat = q.copy()
-        return q, self._dq_filt, self._dq_filt, np.zeros(3)
+        dq = self._numdiff.update(q)
+        self.q_hat = q.copy()
+        return q, dq, dq, np.zeros(3)
 
     def torque(self, q, lam, x_d, dx_d, ddx_d, lam_d, constrained):
         """Joint torques (3,) of (21) for the joint positions ``q`` (3,) and the normal force
@@ -377,9 +368,9 @@ class CooperativeObserverPolicy(Policy):
         if fc <= 0.0:
             self.force_filter = None
         elif self.force_filter is None:
-            self.force_filter = ForceLowPass(self.context.dt, fc)
+            self.force_filter = LowPass(self.context.dt, fc)
         else:
-            self.force_filter.alpha = ForceLowPass(self.context.dt, fc).alpha
+            self.force_filter.tune(fc)
 
     def _filter_tc(self):
         return float(self.gains.get("velocity_filter_tc", 0.02))

@@ -584,14 +584,13 @@ def _add_motor_dynamics(robot) -> None:
       the robot's link dynamics cannot express.
     """
     inertia, damping, _ = motor_terms()
+    robot.set_joint_damping(robot.damping + damping)
     for i, (j, link) in enumerate(zip(robot.joint_ids, planar_a465_spec().links, strict=False)):
         ixx, iyy, izz = link.inertia
+        # iyy takes the same amount so the tensor stays physical (ixx + iyy >= izz); the arm
+        # turns about z only
         robot.set_dynamics(
-            link=j,
-            jointDamping=float(robot.damping[i] + damping[i]),
-            # iyy takes the same amount so the tensor stays physical (ixx + iyy >= izz); the
-            # arm turns about z only
-            localInertiaDiagonal=[ixx, iyy + float(inertia[i]), izz + float(inertia[i])],
+            link=j, localInertiaDiagonal=[ixx, iyy + float(inertia[i]), izz + float(inertia[i])]
         )
 
 

@@ -549,10 +549,7 @@ class TeleoperationEnv(ContactEnv):
             # App. B (B.15): the motors' reflected damping D_n^-1 D_f joins the link damping D
             # (PyBullet's jointDamping replaces the URDF value); the reflected inertia
             # D_n^-1 D_j is the table's placeholder, lumped into the links (Physics)
-            damping = self.slave.damping + slave_motor_damping()
-            for j, d in zip(self.slave.joint_ids, damping.tolist(), strict=True):
-                self.slave.set_dynamics(link=j, jointDamping=d)
-            self.slave.damping = damping  # what Robot.inverse_dynamics adds
+            self.slave.set_joint_damping(self.slave.damping + slave_motor_damping())
         # the slave's F/T sensor (noise drawn per sample, offset once per episode) and encoders
         self.force_sensor = ForceNoise(sigma=c.force_noise, bias_std=c.force_bias)
         self.force_offset = self.force_sensor.draw_bias(self.np_random)

@@ -1,10 +1,12 @@
-"""The filters a hardware implementation puts between its sensors and its law (numpy-free
-floats, shared by the envs' sensing and the baselines): a first-order low-pass and the filtered
-backward difference that turns sampled positions into velocities."""
+"""The filters a hardware implementation puts between its sensors and its law, shared by the
+envs' sensing and the baselines: a first-order low-pass and the filtered backward difference
+that turns sampled positions into velocities (on floats, lists of floats or float64 arrays)."""
 
 from __future__ import annotations
 
 import math
+
+import numpy as np
 
 __all__ = ["FilteredDifference", "LowPass"]
 
@@ -15,27 +17,57 @@ class FilteredDifference:
 
         v_k = v_{k-1} + a ((p_k - p_{k-1}) / T - v_{k-1}),   a = 1 - exp(-2 pi f_c T),
 
-    with T the sampling period and f_c the cut-off frequency. ``reset(p0)`` starts at rest
-    (v_0 = 0, or ``v0``); :meth:`update` takes one sample and returns the new estimate.
+    with T the sampling period and f_c the cut-off frequency (the exact discretisation of the
+    filter). Given its time constant ``time_constant`` = tau instead, a = T / (T + tau), the
+    backward-Euler discretisation of the same filter (tau = 0: the plain backward difference).
+    ``reset(p0)`` starts at rest (v_0 = 0, or ``v0``); :meth:`update` takes one sample (floats,
+    or a float64 array: the same operations, the same rounding) and returns the new estimate.
     """
 
-    def __init__(self, period: float, cutoff_hz: float):
-        if not (period > 0 and cutoff_hz > 0):
+    def __init__(
+        self, period: float, cutoff_hz: float | None = None, *, time_constant: float | None = None
+    ):
+        if (cutoff_hz is None) == (time_constant is None):
+            raise ValueError("give exactly one of cutoff_hz and time_constant")
+        if cutoff_hz is not None and not (period > 0 and cutoff_hz > 0):
             raise ValueError(f"period and cutoff_hz must be > 0, got {period}, {cutoff_hz}")
+        if time_constant is not None and not (period > 0 and time_constant >= 0):
+            raise ValueError(
+                f"period must be > 0 and time_constant >= 0, got {period}, {time_constant}"
+            )
         self.period = float(period)
-        self.alpha = float(1.0 - math.exp(-2.0 * math.pi * cutoff_hz * period))
+        self.tune(cutoff_hz, time_constant=time_constant)
         self.position = None
         self.velocity = None
 
-    def reset(self, p0, v0=None) -> list:
-        self.position = list(p0)
-        self.velocity = [0.0] * len(self.position) if v0 is None else list(v0)
+    def tune(self, cutoff_hz: float | None = None, *, time_constant: float | None = None):
+        """Set the filter's cut-off (or time constant), also while it runs: the state stays."""
+        if cutoff_hz is not None:
+            self.alpha = float(1.0 - math.exp(-2.0 * math.pi * cutoff_hz * self.period))
+        else:
+            self.alpha = self.period / (self.period + float(time_constant))
+
+    def reset(self, p0, v0=None):
+        """Start at the sample ``p0``, at rest unless ``v0`` is given. A float64 array keeps the
+        filter on arrays; anything else (a list, a tuple) on lists of floats."""
+        if isinstance(p0, np.ndarray):
+            self.position = np.array(p0, float)
+            self.velocity = np.zeros_like(self.position) if v0 is None else np.array(v0, float)
+        else:
+            self.position = list(p0)
+            self.velocity = [0.0] * len(self.position) if v0 is None else list(v0)
         return self.velocity
 
-    def update(self, p) -> list:
+    def update(self, p):
         a, T, p0, v = self.alpha, self.period, self.position, self.velocity
-        self.velocity = [vi + a * ((pi - qi) / T - vi) for pi, qi, vi in zip(p, p0, v, strict=True)]
-        self.position = list(p)
+        if isinstance(p0, np.ndarray):  # the same expression, element-wise
+            self.velocity = v + a * ((p - p0) / T - v)
+            self.position = np.array(p, float)
+        else:
+            self.velocity = [
+                vi + a * ((pi - qi) / T - vi) for pi, qi, vi in zip(p, p0, v, strict=True)
+            ]
+            self.position = list(p)
         return self.velocity
 
 
@@ -52,8 +84,13 @@ class LowPass:
     def __init__(self, period: float, cutoff_hz: float):
         if not (period > 0 and cutoff_hz > 0):
             raise ValueError(f"period and cutoff_hz must be > 0, got {period}, {cutoff_hz}")
-        self.alpha = float(1.0 - math.exp(-2.0 * math.pi * cutoff_hz * period))
+        self.period = float(period)
+        self.tune(cutoff_hz)
         self.y = None
+
+    def tune(self, cutoff_hz: float) -> None:
+        """Set the cut-off frequency, also while the filter runs: the state stays."""
+        self.alpha = float(1.0 - math.exp(-2.0 * math.pi * cutoff_hz * self.period))
 
     @property
     def noise_gain(self) -> float:

@@ -57,6 +57,16 @@ class Robot:
         """Change a link's dynamics (default: the tip), see :meth:`World.set_dynamics`."""
         self.world.set_dynamics(self.body, self.tip_link if link is None else link, **params)
 
+    def set_joint_damping(self, damping) -> None:
+        """Set the movable joints' viscous damping D (N m s/rad, one per joint), in the
+        simulation and in the D dq that :meth:`inverse_dynamics` adds, which stay in step."""
+        damping = np.array(damping, float)
+        if damping.shape != (self.n,) or not np.all(np.isfinite(damping) & (damping >= 0)):
+            raise ValueError(f"damping must be {self.n} finite values >= 0, got {damping}")
+        for j, d in zip(self.joint_ids, damping.tolist(), strict=True):
+            self.set_dynamics(link=j, jointDamping=d)
+        self.damping = damping
+
     # ------------------------------------------------------------------ state
     def reset_state(self, q, dq=None) -> None:
         dq = np.zeros(self.n) if dq is None else dq
