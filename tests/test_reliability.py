@@ -256,21 +256,29 @@ def test_an_implausible_contact_force_is_a_blow_up(env_id, low, high):
     env.close()
 
 
-def test_a_noisy_force_sensor_blow_up_is_flagged_not_reported():
-    """pid_local with 1 N of force noise on plane60 presses kilonewtons within a few steps (the
-    law tuned for the ideal world, the noise given as a reset option its context does not see):
-    the episode ends as an implausible force."""
-    env = gym.make("contactgym/SurfaceTracking-v0")
-    obs, _ = env.reset(seed=0, options={"scenario": "plane60", "force_noise": 1.0})
+@pytest.mark.parametrize("rated", [False, True])
+def test_a_noisy_force_sensor_blow_up_is_flagged_not_reported(rated):
+    """pid_local on plane60 with 1 N of force noise. Given as a reset option, the noise is one
+    its context does not know: the law runs its ideal tuning, presses kilonewtons within a few
+    hundred steps, and the episode ends there, flagged as an implausible force. Given as the
+    env's argument, it is the sensor's rated noise, the law filters for it and the whole
+    episode runs in contact, far below the bound."""
+    kwargs = {"force_noise": 1.0} if rated else {}
+    env = gym.make("contactgym/SurfaceTracking-v0", **kwargs)
+    options = {"scenario": "plane60"} | ({} if rated else {"force_noise": 1.0})
     policy = contactgym.make_baseline(env, "pid_local")
+    obs, _ = env.reset(seed=0, options=options)
     policy.reset(seed=0)
-    bound, peak = env.unwrapped.max_contact_force, 0.0
-    for _ in range(200):
+    bound, peak, steps = env.unwrapped.max_contact_force, 0.0, 0
+    terminated = truncated = False
+    while not (terminated or truncated):
         obs, _, terminated, truncated, info = env.step(policy(obs))
-        peak = max(peak, info["contact_force"])
-        if terminated or truncated:
-            break
-    # a force above the bound is never reported as a result: it ends the episode, flagged
-    flagged = terminated and info["unstable"] and env.unwrapped._implausible
-    assert flagged or peak <= bound
+        peak, steps = max(peak, info["contact_force"]), steps + 1
+    metrics = info["episode_metrics"]
+    if rated:
+        assert truncated and not info["unstable"] and metrics["contact_losses"] == 0
+        assert peak < 0.05 * bound
+    else:  # a force above the bound is never reported as a result: it ends the episode
+        assert terminated and info["unstable"] and metrics["implausible_force"] is True
+        assert peak > bound and steps < 1000
     env.close()
