@@ -294,25 +294,40 @@ def robustness_table(records: list[dict]) -> str:
     if out:
         out.append(
             "\n``!``: an episode of that cell lost contact (episode_metrics' contact-loss count "
-            "above 0); ``unstable``: an episode blew up (or tripped the plausibility bound).\n"
+            "above 0); ``dropped``: the grasp let the box fall (the figure is that of the "
+            "episode until the drop); ``unstable``: an episode blew up (or tripped the "
+            "plausibility bound).\n"
         )
     return "\n".join(out) + "\n"
+
+
+def _robustness_failure(records: list[dict]) -> str | None:
+    """How an episode of a cell failed, worst first: ``unstable`` (it blew up or tripped the
+    plausibility bound), ``dropped`` (the grasp let the object fall), ``!`` (it lost contact),
+    or None."""
+    metrics = [r["metrics"] for r in records]
+    if any(m.get("unstable") for m in metrics):
+        return "unstable"
+    if any(m.get("dropped") for m in metrics):
+        return "dropped"
+    losses = [
+        v
+        for m in metrics
+        for k, v in m.items()
+        if "contact_loss" in k and isinstance(v, (int, float)) and not isinstance(v, bool)
+    ]
+    return "!" if any(v > 0 for v in losses) else None
 
 
 def _robustness_cell(records: list[dict], metric: str) -> str:
     if not records:
         return "—"
-    if any(r["metrics"].get("unstable") for r in records):
-        return "unstable"
+    failure = _robustness_failure(records)
+    if failure == "unstable":
+        return failure
     values = [float(r["metrics"][metric]) for r in records if metric in r["metrics"]]
     text = _fmt(float(np.mean(values))) if values else "—"
-    losses = [
-        v
-        for r in records
-        for k, v in r["metrics"].items()
-        if "contact_loss" in k and isinstance(v, (int, float)) and not isinstance(v, bool)
-    ]
-    return text + (" !" if any(v > 0 for v in losses) else "")
+    return text if failure is None else f"{text} {failure}"
 
 
 def robustness_plots(records: list[dict], out_dir: Path) -> list[str]:
@@ -338,15 +353,32 @@ def robustness_plots(records: list[dict], out_dir: Path) -> list[str]:
             ]
             metric, label = mine[0]["metric"], mine[0].get("metric_label", mine[0]["metric"])
             frictions = list(dict.fromkeys(r["robustness"].get("friction") for r in mine))
+            failed_any = False
             for mu in frictions:
-                pts = defaultdict(list)
+                pts, cells = defaultdict(list), defaultdict(list)
                 for r in mine:
                     if r["robustness"].get("friction") == mu and metric in r["metrics"]:
                         x = r["robustness"].get("force_noise", 0.0)
                         pts[x].append(float(r["metrics"][metric]))
+                        cells[x].append(r)
                 xs = sorted(pts)
                 ys = [max(float(np.mean(pts[x])), 1e-6) for x in xs]
-                ax.plot(xs, ys, "o-", label="no friction axis" if mu is None else f"mu = {mu:g}")
+                (line,) = ax.plot(
+                    xs, ys, "o-", label="no friction axis" if mu is None else f"mu = {mu:g}"
+                )
+                bad = [i for i, x in enumerate(xs) if _robustness_failure(cells[x])]
+                if bad:  # a failed cell is drawn as a cross: its figure is not a result
+                    failed_any = True
+                    ax.plot(
+                        [xs[i] for i in bad],
+                        [ys[i] for i in bad],
+                        "x",
+                        ms=11,
+                        mew=2,
+                        color=line.get_color(),
+                    )
+            if failed_any:
+                ax.plot([], [], "x", color="k", label="lost contact, dropped or blew up")
             ax.set_yscale("log")
             ax.set_xlabel("force-sensor noise std (N)")
             ax.set_ylabel(label)

@@ -42,7 +42,9 @@ def test_the_table_puts_each_hardware_row_after_its_ideal_row():
     assert table.count("### ") == 1  # one section per env, both regimes in it
 
 
-def test_the_robustness_table_is_a_noise_by_friction_grid():
+def test_the_robustness_table_is_a_noise_by_friction_grid(tmp_path):
+    """A cell is the metric, marked where an episode lost contact (!), dropped the box or blew
+    up (unstable: no figure); the plot draws the failed cells as crosses."""
     records = []
     for sigma in (0.0, 1.0):
         for mu in (0.0, 0.1):
@@ -51,7 +53,8 @@ def test_the_robustness_table_is_a_noise_by_friction_grid():
             r["metric"], r["metric_label"] = "max_err_mm", "max error (mm)"
             r["metrics"] = {
                 "max_err_mm": 1 + 10 * sigma + mu,
-                "contact_losses": int(sigma > 0 and mu > 0),
+                "contact_losses": int(sigma > 0 and mu == 0),
+                "dropped": sigma == 0 and mu > 0,
                 "unstable": False,
             }
             records.append(r)
@@ -59,7 +62,9 @@ def test_the_robustness_table_is_a_noise_by_friction_grid():
     table = evaluate.robustness_table(records)
     assert "pid_local on plane60, max error (mm)" in table
     assert "| force noise std (N) \\ friction | mu = 0 | mu = 0.1 |" in table
-    assert "| 0 | 1 | 1.1 |" in table and "| 1 | 11 | unstable |" in table
+    assert "| 0 | 1 | 1.1 dropped |" in table and "| 1 | 11 ! | unstable |" in table
+    (path,) = evaluate.robustness_plots(records, tmp_path)
+    assert path.endswith("robustness_SurfaceTracking.png") and (tmp_path / path).stat().st_size
 
 
 def test_the_plan_runs_hardware_cases_on_the_hardware_id(monkeypatch):
