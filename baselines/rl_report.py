@@ -43,7 +43,7 @@ EXPERIMENTS = {
             "--reset-options",
             '{"randomize": true}',
             "--wrapper-kwargs",
-            '{"hold": 10}',
+            '{"decision_period": 10}',
             "--compare",
             "fixed",
             "mass_switching",

@@ -35,7 +35,7 @@ trial:
   env: contactgym/Impact-v0
   algo: dqn
   wrapper: impedance
-  wrapper_kwargs: {{hold: 10}}
+  wrapper_kwargs: {{decision_period: 10}}
   env_kwargs: {{duration: 0.005}}
   reset_options: {{randomize: true}}
   seed: {{grid: [0, 1]}}

@@ -157,7 +157,7 @@ TINY_TRAIN = {
     "env": "contactgym/Impact-v0",
     "algo": "dqn",
     "wrapper": "impedance",
-    "wrapper_kwargs": {"hold": 10},
+    "wrapper_kwargs": {"decision_period": 10},
     "env_kwargs": {"duration": 0.005},
     "reset_options": {"randomize": True},
     "seed": 0,
@@ -190,7 +190,7 @@ def test_train_config_is_what_baselines_train_runs(tmp_path):
     )
     assert args.hyperparams == {"gamma": 0.95, "n_steps": 256}  # the DQN-only keys stay out
     assert setup.params["gamma"] == 0.95 and setup.params["n_steps"] == 256
-    assert (setup.wrapper, setup.wrapper_kwargs) == ("impedance", {"hold": 10})
+    assert (setup.wrapper, setup.wrapper_kwargs) == ("impedance", {"decision_period": 10})
     assert args.env_kwargs == {"duration": 0.005} and args.reset_options == {"randomize": True}
     assert args.compare == ["mass_switching"] and args.eval_episodes == 1
     assert args.out == str(tmp_path) and args.progress == "none"

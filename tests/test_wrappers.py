@@ -149,4 +149,96 @@ def test_impedance_switch_validation():
     with pytest.raises(ValueError):
         ImpedanceSwitch(gym.make("contactgym/Impact-v0"), M_min=-1.0)
     with pytest.raises(ValueError):
-        ImpedanceSwitch(gym.make("contactgym/Impact-v0"), hold=0)
+        ImpedanceSwitch(gym.make("contactgym/Impact-v0"), decision_period=0)
+
+
+# ------------------------------------------------------- decision period and change penalty
+def _run(env, actions):
+    env.reset(seed=0)
+    out = []
+    for a in actions:
+        out.append(env.step(a))
+        if out[-1][2] or out[-1][3]:
+            break
+    return out
+
+
+def test_impedance_switch_decision_period_sums_the_held_steps():
+    kwargs = {"duration": 0.002}  # 200 control steps of 10 us
+    fine = ImpedanceSwitch(gym.make("contactgym/Impact-v0", **kwargs))
+    coarse = ImpedanceSwitch(gym.make("contactgym/Impact-v0", **kwargs), decision_period=7)
+    actions = [1, 0, 0, 1, 0, 1] * 10
+    steps = _run(coarse, actions)
+    fine_steps = _run(fine, [a for a in actions for _ in range(7)])
+    assert len(steps) == -(-200 // 7)  # ceil(N / k) decisions
+    assert coarse.unwrapped.episode_step == 200
+    for i, (_, reward, _, _, info) in enumerate(steps):
+        held = fine_steps[7 * i : 7 * i + 7]
+        assert reward == pytest.approx(sum(s[1] for s in held), rel=1e-12, abs=1e-12)
+        assert sum(info["reward_terms"].values()) == pytest.approx(reward, rel=1e-12, abs=1e-12)
+        assert info["reward_terms"]["change_penalty"] == 0.0
+    # the last held step's info: the episode metrics pass through unchanged
+    ours, theirs = steps[-1][4]["episode_metrics"], fine_steps[-1][4]["episode_metrics"]
+    assert repr(ours) == repr(theirs)  # repr: NaN entries compare equal
+    chosen = [1] + actions[: len(steps)]  # the episode starts at M_max
+    switches = sum(a != b for a, b in zip(chosen, chosen[1:], strict=False))
+    assert steps[-1][4]["switches"] == fine_steps[-1][4]["switches"] == switches
+    check_env(coarse, skip_render_check=True)
+
+
+def test_impedance_switch_change_penalty_per_mass_switch():
+    kwargs = {"duration": 0.001}
+    plain = _run(ImpedanceSwitch(gym.make("contactgym/Impact-v0", **kwargs)), [1, 0, 0, 1] * 30)
+    env = ImpedanceSwitch(gym.make("contactgym/Impact-v0", **kwargs), change_penalty=0.5)
+    penalised = _run(env, [1, 0, 0, 1] * 30)
+    for i, (a, b) in enumerate(zip(plain, penalised, strict=True)):
+        switched = i % 4 in (1, 3)  # 1 -> 0 and 0 -> 1 (the episode starts at M_max)
+        assert b[1] == pytest.approx(a[1] - 0.5 * switched, abs=1e-12)
+        assert b[4]["reward_terms"]["change_penalty"] == -0.5 * switched
+    check_env(env, skip_render_check=True)
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        {"decision_period": 0},
+        {"decision_period": 2.5},
+        {"decision_period": True},
+        {"decision_period": "3"},
+        {"change_penalty": -1.0},
+        {"change_penalty": np.inf},
+        {"change_penalty": np.nan},
+        {"change_penalty": "0.1"},
+    ],
+)
+def test_decision_settings_are_validated(kwargs):
+    name = next(iter(kwargs))
+    with pytest.raises(ValueError, match=name):
+        ImpedanceSwitch(gym.make("contactgym/Impact-v0", duration=0.001), **kwargs)
+    with pytest.raises(ValueError, match=name):
+        GainSchedule(PushEnv(), "push", ranges={"force": (5.0, 40.0)}, **kwargs)
+
+
+def test_gain_schedule_decision_period_and_l1_change_penalty():
+    def make(**kw):
+        return GainSchedule(PushEnv(duration=0.12), "push", ranges={"force": (5.0, 40.0)}, **kw)
+
+    actions = [np.array([x]) for x in (0.0, 0.5, 0.5, -1.0, 1.0)] * 3
+    plain = _run(make(), [a for a in actions for _ in range(4)])
+    held = _run(make(decision_period=4, change_penalty=0.25), actions)
+    assert len(held) == len(actions)
+    previous = None
+    for i, (_, reward, _, _, info) in enumerate(held):
+        change = 0.0 if previous is None else abs(actions[i][0] - previous)
+        previous = actions[i][0]
+        base = sum(s[1] for s in plain[4 * i : 4 * i + 4])
+        assert reward == pytest.approx(base - 0.25 * change, abs=1e-9)
+        assert info["reward_terms"]["change_penalty"] == pytest.approx(-0.25 * change)
+        assert sum(info["reward_terms"].values()) == pytest.approx(reward, abs=1e-9)
+        assert info["gains"] == plain[4 * i + 3][4]["gains"]
+    env = make(decision_period=3, change_penalty=0.1, observe_gains=True)
+    check_env(env, skip_render_check=True)
+    env.reset(seed=0)
+    env.step(np.array([1.0]))  # a new episode's first decision is free again
+    env.reset(seed=1)
+    assert env.step(np.array([-1.0]))[4]["reward_terms"]["change_penalty"] == 0.0

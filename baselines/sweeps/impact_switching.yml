@@ -25,7 +25,7 @@ trial:
   kind: train
   env: contactgym/Impact-v0
   wrapper: impedance
-  wrapper_kwargs: {hold: 10}
+  wrapper_kwargs: {decision_period: 10}
   env_kwargs: {duration: 0.05}
   reset_options: {randomize: true}
   algo: {grid: [dqn, ppo]}

@@ -12,7 +12,7 @@ from gymnasium import spaces
 
 import contactgym
 
-from .validation import unit_box_action
+from .validation import add_terms, decision_settings, unit_box_action
 
 
 class GainSchedule(gym.Wrapper, gym.utils.RecordConstructorArgs):
@@ -28,10 +28,20 @@ class GainSchedule(gym.Wrapper, gym.utils.RecordConstructorArgs):
         observe_gains: add the current gains (normalised action values) under the observation
             key ``"gains"``.
         baseline_kwargs: fixed gain overrides passed to ``make_baseline``.
+        decision_period: control steps each choice of gains is held for (1 = every step); an
+            episode of N control steps is ceil(N / decision_period) decisions.
+        change_penalty: against chattering gains: subtracted from a decision's reward, times
+            the L1 norm of the change of the normalised action from the previous decision's
+            (sum of |a_i - a_i'| over the k gains, each in [-1, 1], so at most 2 k per
+            decision; the first decision of an episode is free). 0 (default): no penalty.
 
     A gain whose baseline value is an array is set to the chosen scalar in every entry. The
-    action must be finite and inside [-1, 1] (1e-6 tolerance), else ``ValueError``. ``info``
-    keeps the wrapped env's keys and adds ``"gains"`` (the values used this step).
+    action must be finite and inside [-1, 1] (1e-6 tolerance), else ``ValueError``; bad settings
+    raise ``ValueError`` too. A decision's reward is the sum of the env's rewards over its held
+    steps minus the penalty. ``info`` is the last held step's (its ``episode_metrics`` where the
+    episode ended there) with ``"reward_terms"`` replaced by the terms summed over the held steps
+    plus ``"change_penalty"`` (the penalty, negated: the terms still sum to the reward), and adds
+    ``"gains"`` (the values used).
     """
 
     def __init__(
@@ -43,7 +53,10 @@ class GainSchedule(gym.Wrapper, gym.utils.RecordConstructorArgs):
         log_scale="auto",
         observe_gains: bool = False,
         baseline_kwargs=None,
+        decision_period: int = 1,
+        change_penalty: float = 0.0,
     ):
+        decision_period, change_penalty = decision_settings(decision_period, change_penalty)
         gym.utils.RecordConstructorArgs.__init__(
             self,
             baseline=baseline,
@@ -52,8 +65,12 @@ class GainSchedule(gym.Wrapper, gym.utils.RecordConstructorArgs):
             log_scale=log_scale,
             observe_gains=observe_gains,
             baseline_kwargs=baseline_kwargs,
+            decision_period=decision_period,
+            change_penalty=change_penalty,
         )
         gym.Wrapper.__init__(self, env)
+        self.decision_period = decision_period
+        self.change_penalty = change_penalty
         self.policy = contactgym.make_baseline(env, baseline, **(baseline_kwargs or {}))
         self._initial_gains = dict(self.policy.gains)  # restored at every reset
         available = self.policy.gain_ranges
@@ -116,6 +133,7 @@ class GainSchedule(gym.Wrapper, gym.utils.RecordConstructorArgs):
                 }
             )
         self._last_action = np.zeros(len(gains))
+        self._decided = False  # a decision made in this episode (the first one is free)
 
     def gains_for(self, action) -> dict:
         """The gain values an action maps to."""
@@ -138,6 +156,7 @@ class GainSchedule(gym.Wrapper, gym.utils.RecordConstructorArgs):
         self.policy.reset(seed=seed)
         self._obs_env = obs
         self._last_action = np.zeros(len(self.gain_names))
+        self._decided = False
         return self._obs(obs), info
 
     def step(self, action):
@@ -151,10 +170,21 @@ class GainSchedule(gym.Wrapper, gym.utils.RecordConstructorArgs):
                 for k, v in gains.items()
             }
         )
-        env_action = self.policy(self._obs_env)
-        obs, reward, terminated, truncated, info = self.env.step(env_action)
-        self._obs_env = obs
+        total, terms = 0.0, {}
+        for _ in range(self.decision_period):
+            env_action = self.policy(self._obs_env)
+            obs, reward, terminated, truncated, info = self.env.step(env_action)
+            self._obs_env = obs
+            total += float(reward)
+            add_terms(terms, info.get("reward_terms", {}))
+            if terminated or truncated:
+                break
+        change = float(np.abs(a - self._last_action).sum()) if self._decided else 0.0
+        penalty = self.change_penalty * change
+        terms["change_penalty"] = -penalty
         self._last_action = a
+        self._decided = True
         info = dict(info)
+        info["reward_terms"] = terms
         info["gains"] = gains
-        return self._obs(obs), reward, terminated, truncated, info
+        return self._obs(obs), total - penalty, terminated, truncated, info

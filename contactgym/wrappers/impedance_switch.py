@@ -14,7 +14,7 @@ from gymnasium import spaces
 
 import contactgym
 
-from .validation import unit_box_action
+from .validation import add_terms, decision_settings, unit_box_action
 
 _IMPACT_ENVS = ("ImpactEnv", "ArmImpactEnv")
 
@@ -29,11 +29,19 @@ class ImpedanceSwitch(gym.Wrapper, gym.utils.RecordConstructorArgs):
             ``M_range`` x ``B_range`` (M_d, B_d).
         M_min, M_max, B_d: the discrete choices (paper defaults 1, 10, 1).
         M_range, B_range: (low, high) of the continuous mode (both > 0).
-        hold: control periods each decision is held for (1 = decide every period, like (37)).
+        decision_period: control periods each decision is held for (1 = decide every period,
+            like (37)); an episode of N control steps is ceil(N / decision_period) decisions.
         observe_impedance: add the current (M_d, B_d) under the observation key "impedance".
+        change_penalty: subtracted from the reward of a decision that switches the mass (M_d
+            differs from the previous decision's; the episode starts at M_max), against
+            chattering; 0 (default) leaves the env's reward as it is.
 
-    ``info`` keeps the env's keys and adds ``"impedance"`` ({"M_d", "B_d"}) and ``"switches"``
-    (mass changes so far). Bad actions (not in the space, NaN) raise ``ValueError``.
+    A decision's reward is the sum of the env's rewards over its held control steps, minus the
+    penalty. ``info`` is the last held step's (its ``episode_metrics`` where the episode ended
+    there) with ``"reward_terms"`` replaced by the terms summed over the held steps plus
+    ``"change_penalty"`` (the penalty, negated: the terms still sum to the reward), and adds
+    ``"impedance"`` ({"M_d", "B_d"}) and ``"switches"`` (mass changes so far). Bad actions (not in
+    the space, NaN) and bad settings raise ``ValueError``.
     """
 
     def __init__(
@@ -45,8 +53,9 @@ class ImpedanceSwitch(gym.Wrapper, gym.utils.RecordConstructorArgs):
         B_d: float = 1.0,
         M_range=(0.01, 100.0),
         B_range=(0.1, 1e4),
-        hold: int = 1,
+        decision_period: int = 1,
         observe_impedance: bool = False,
+        change_penalty: float = 0.0,
     ):
         if type(env.unwrapped).__name__ not in _IMPACT_ENVS:
             raise ValueError(
@@ -63,8 +72,7 @@ class ImpedanceSwitch(gym.Wrapper, gym.utils.RecordConstructorArgs):
             lo, hi = (float(x) for x in rng)
             if not (0 < lo < hi and np.isfinite(hi)):
                 raise ValueError(f"{name} must be (low, high) with 0 < low < high, got {rng!r}")
-        if int(hold) != hold or hold < 1:
-            raise ValueError(f"hold must be a positive integer, got {hold!r}")
+        decision_period, change_penalty = decision_settings(decision_period, change_penalty)
         gym.utils.RecordConstructorArgs.__init__(
             self,
             mode=mode,
@@ -73,8 +81,9 @@ class ImpedanceSwitch(gym.Wrapper, gym.utils.RecordConstructorArgs):
             B_d=B_d,
             M_range=M_range,
             B_range=B_range,
-            hold=hold,
+            decision_period=decision_period,
             observe_impedance=observe_impedance,
+            change_penalty=change_penalty,
         )
         gym.Wrapper.__init__(self, env)
         self.mode = mode
@@ -82,7 +91,8 @@ class ImpedanceSwitch(gym.Wrapper, gym.utils.RecordConstructorArgs):
         self.B_d = float(B_d)
         self.log_low = np.log([M_range[0], B_range[0]])
         self.log_high = np.log([M_range[1], B_range[1]])
-        self.hold = int(hold)
+        self.decision_period = decision_period
+        self.change_penalty = change_penalty
         self.observe_impedance = observe_impedance
         self.policy = contactgym.make_baseline(env, "fixed")
         if mode == "discrete":
@@ -129,18 +139,23 @@ class ImpedanceSwitch(gym.Wrapper, gym.utils.RecordConstructorArgs):
 
     def step(self, action):
         M_d, B_d = self.impedance_for(action)
-        if M_d != self._impedance[0]:
-            self._switches += 1
+        switched = M_d != self._impedance[0]
+        self._switches += int(switched)
         self._impedance = (M_d, B_d)
-        total = 0.0
-        for _ in range(self.hold):
+        total, terms = 0.0, {}
+        for _ in range(self.decision_period):
             env_action = self.policy.act_impedance(self._obs_env, M_d, B_d)
             obs, reward, terminated, truncated, info = self.env.step(env_action)
             self._obs_env = obs
-            total += reward
+            total += float(reward)
+            add_terms(terms, info.get("reward_terms", {}))
             if terminated or truncated:
                 break
+        penalty = self.change_penalty if switched else 0.0
+        terms["change_penalty"] = -penalty
+        total -= penalty
         info = dict(info)
+        info["reward_terms"] = terms
         info["impedance"] = {"M_d": M_d, "B_d": B_d}
         info["switches"] = self._switches
         return self._obs(obs), total, terminated, truncated, info

@@ -19,3 +19,30 @@ def unit_box_action(action, shape: tuple, tolerance: float = 1e-6) -> np.ndarray
     if (np.abs(a) > 1.0 + tolerance).any():
         raise ValueError(f"action {a.tolist()} is outside [-1, 1]")
     return np.minimum(np.maximum(a, -1.0), 1.0)
+
+
+def decision_settings(decision_period, change_penalty) -> tuple[int, float]:
+    """``(decision_period, change_penalty)`` checked: a positive integer (the control steps a
+    decision is held for) and a finite number >= 0; anything else raises ``ValueError``."""
+    if (
+        isinstance(decision_period, bool)
+        or not isinstance(decision_period, (int, np.integer, float, np.floating))
+        or not np.isfinite(decision_period)
+        or int(decision_period) != decision_period
+        or decision_period < 1
+    ):
+        raise ValueError(f"decision_period must be a positive integer, got {decision_period!r}")
+    if (
+        isinstance(change_penalty, bool)
+        or not isinstance(change_penalty, (int, np.integer, float, np.floating))
+        or not np.isfinite(change_penalty)
+        or change_penalty < 0
+    ):
+        raise ValueError(f"change_penalty must be a finite number >= 0, got {change_penalty!r}")
+    return int(decision_period), float(change_penalty)
+
+
+def add_terms(total: dict, terms: dict) -> None:
+    """Add one control step's reward terms into ``total`` (a term missing so far starts at 0)."""
+    for k, v in terms.items():
+        total[k] = total.get(k, 0.0) + float(v)
