@@ -87,6 +87,11 @@ def hardware_id(env_id: str) -> str | None:
     return next((hw for hw, base in HARDWARE_IDS.items() if base == env_id), None)
 
 
+def regime_of(env_id: str) -> str:
+    """The regime an env id runs in: hardware for a ``*Hardware-v0`` id, else ideal."""
+    return "hardware" if env_id in HARDWARE_IDS else "ideal"
+
+
 def regime(case: dict) -> str:
     return case.get("conditions", "ideal")
 
@@ -142,8 +147,11 @@ def robustness_cases_for(env_id: str) -> list[dict]:
 
 
 def run_episode(env_id: str, case: dict, seed: int):
-    """One seeded episode of a case's baseline; returns (metrics, the environment parameters
-    ``info["episode_params"]`` where the env draws some, episode_log, wall seconds)."""
+    """One seeded episode of a case's baseline (of its agent where ``case["agent"]``); returns
+    (metrics, the environment parameters ``info["episode_params"]`` where the env draws some,
+    episode_log, wall seconds)."""
+    if "agent" in case:
+        return _agent_episode(env_id, case, seed)
     start = time.perf_counter()
     env = gym.make(env_id, **case.get("env_kwargs", {}))
     try:
@@ -259,6 +267,17 @@ def markdown_table(records: list[dict]) -> str:
                 + " | ".join(cells)
                 + " |"
             )
+        trained = {
+            r["baseline"]: r.get("trained_on")
+            for _, rs in rows
+            for r in rs
+            if "agent" in r and r["baseline"] != RANDOM_POLICY
+        }
+        for baseline, env in trained.items():
+            where = (
+                f"trained on {env} ({regime_of(env)} regime)" if env else "training not recorded"
+            )
+            out.append(f"\n{baseline}: {where}.")
     return "\n".join(out) + "\n"
 
 
@@ -376,6 +395,459 @@ def make_plots(env_id: str, runs: list, out_dir: Path) -> list[str]:
     return [str(p) for p in module.plot(runs, str(out_dir))]
 
 
+# ------------------------------------------------------------------------------------ agents
+#: the prefix of an agent's ``baseline`` in the records ("policy:<name>"); "policy:random" is
+#: the random policy of the normalised score (uniform samples of the agent's action space)
+POLICY_PREFIX = "policy:"
+RANDOM_POLICY = POLICY_PREFIX + "random"
+
+#: the metric of the normalised score (lower is better) of the envs whose module has no
+#: ``robustness_cases()`` metric; the others use their first robustness case's
+PRIMARY_METRICS = {"contactgym/CartesianRegulation-v0": "final_err_mm"}
+
+#: the run's own evaluation (its env kwargs, reset options and eval seeds), a scenario of its
+#: own that ``--scenario training`` selects for an agent with a run folder
+TRAINING_SCENARIO = "training"
+
+WRAPPER_NAMES = ("none", "gains", "impedance")
+
+
+def primary_metric(env_id: str) -> str | None:
+    """The normalised score's metric of an env id (lower is better; None: the env has none)."""
+    env_id = base_id(env_id)
+    if env_id in PRIMARY_METRICS:
+        return PRIMARY_METRICS[env_id]
+    module = env_module(env_id)
+    for case in getattr(module, "robustness_cases", list)():
+        if case.get("env_id", env_id) == env_id:
+            return case["metric"]
+    return None
+
+
+def is_policy(baseline: str) -> bool:
+    return baseline.startswith(POLICY_PREFIX)
+
+
+def _run_folder(path: Path) -> Path | None:
+    """The ``baselines.train`` folder a model zip belongs to (its own folder, or the folder
+    above ``checkpoints/``), None where neither holds a run's ``config.json`` or ``eval.json``."""
+    for folder in (path.parent, path.parent.parent):
+        if (folder / "config.json").exists() or (folder / "eval.json").exists():
+            return folder
+    return None
+
+
+def load_agent(
+    path,
+    algo: str | None = None,
+    wrapper: str | None = None,
+    wrapper_kwargs: dict | None = None,
+    name: str | None = None,
+    env_id: str | None = None,
+) -> dict:
+    """The description of a stable-baselines3 agent (a model zip) that :func:`run_episode`
+    acts with: its algo, wrapper (with the driven baseline and keyword arguments), the env it was
+    trained on, its VecNormalize statistics and its name. What a ``baselines.train`` run folder
+    records (``config.json``, else ``eval.json``) is read; an explicit ``algo``, ``wrapper`` or
+    ``env_id`` that contradicts it raises ``ValueError``, ``wrapper_kwargs`` update it (a
+    ``"baseline"`` entry names the law a gains wrapper drives). Without a run folder ``algo`` is
+    needed (``wrapper`` defaults to none). The statistics: ``vecnormalize.pkl`` next to
+    ``model.zip``, ``<algo>_vecnormalize_<n>_steps.pkl`` next to a checkpoint."""
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"no model file {str(path)!r}")
+    folder = _run_folder(path)
+    config = {}
+    if folder is not None:
+        for file in ("config.json", "eval.json"):
+            if (folder / file).exists():
+                config = from_jsonable(json.loads((folder / file).read_text()))
+                source = folder / file
+                break
+    kwargs = dict(config.get("wrapper_kwargs") or {})
+    kwargs.update(wrapper_kwargs or {})
+    baseline = kwargs.pop("baseline", None)
+    for option, given, recorded in (
+        ("--algo", algo, config.get("algo")),
+        ("--wrapper", wrapper, config.get("wrapper")),
+        ("--wrapper-kwargs baseline", baseline, config.get("baseline")),
+    ):
+        if given is not None and recorded is not None and given != recorded:
+            raise ValueError(f"{option} {given} contradicts {source}, which says {recorded}")
+    trained_on = config.get("env")
+    if env_id is not None and trained_on is not None and base_id(env_id) != base_id(trained_on):
+        raise ValueError(f"the agent was trained on {trained_on} ({source}), not on {env_id}")
+    algo = algo or config.get("algo")
+    if algo not in ("ppo", "sac", "dqn"):
+        raise ValueError(
+            f"{path} has no run folder saying its algorithm: give --algo ppo, sac or dqn"
+            if algo is None
+            else f"unknown algo {algo!r}; expected ppo, sac or dqn"
+        )
+    wrapper = wrapper or config.get("wrapper") or "none"
+    if wrapper not in WRAPPER_NAMES:
+        raise ValueError(f"unknown wrapper {wrapper!r}; expected one of {WRAPPER_NAMES}")
+    baseline = baseline or config.get("baseline")
+    if wrapper == "gains" and baseline is None:
+        raise ValueError(
+            "a gains agent needs the baseline it drives: --wrapper-kwargs '{\"baseline\": NAME}'"
+        )
+    if path.name == "model.zip":
+        stats = path.with_name("vecnormalize.pkl")
+    else:  # a checkpoint: CheckpointCallback's names
+        stats = path.with_name(path.stem.replace(f"{algo}_", f"{algo}_vecnormalize_", 1) + ".pkl")
+    if config.get("normalize") and not stats.exists():
+        raise ValueError(f"{source} says the run normalises its observations; {stats} is missing")
+    name = name or (folder.name if folder is not None else path.stem)
+    if name == RANDOM_POLICY.removeprefix(POLICY_PREFIX):
+        raise ValueError("the name 'random' is the random policy's; pass another --name")
+    run = None
+    if config.get("eval_seeds") is not None and trained_on is not None:
+        run = {
+            "env_kwargs": config.get("env_kwargs") or {},
+            "reset_options": config.get("reset_options") or {},
+            "seeds": [int(s) for s in config["eval_seeds"]],
+            "compare": list(config.get("compare") or config.get("analytic") or []),
+        }
+    return {
+        "name": name,
+        "path": str(path.resolve()),
+        "algo": algo,
+        "wrapper": wrapper,
+        "baseline": baseline,
+        "wrapper_kwargs": kwargs,
+        "vecnormalize": str(stats.resolve()) if stats.exists() else None,
+        "trained_on": trained_on,
+        "run": run,
+    }
+
+
+_AGENTS: dict[str, tuple] = {}  # a process's loaded models: spec (as JSON) -> (model, act)
+
+
+def _loaded(spec: dict) -> tuple:
+    """(model, act) of an agent spec, loaded once per process; ``act`` is deterministic."""
+    key = json.dumps(jsonable(spec), sort_keys=True)
+    if key not in _AGENTS:
+        try:
+            import stable_baselines3 as sb3
+            import torch
+        except ImportError:
+            raise SystemExit(
+                "--policy needs stable-baselines3 (the rl extra: pip install 'contactgym[rl]')"
+            ) from None
+        from baselines.train import agent_act
+
+        torch.set_num_threads(1)
+        cls = {"ppo": sb3.PPO, "sac": sb3.SAC, "dqn": sb3.DQN}[spec["algo"]]
+        model = cls.load(spec["path"])
+        normalize = None
+        if spec.get("vecnormalize"):
+            import pickle
+
+            with open(spec["vecnormalize"], "rb") as f:
+                stats = pickle.load(f)  # a VecNormalize without its vec env: the statistics
+            stats.training = False
+            normalize = stats.normalize_obs
+        _AGENTS[key] = (model, agent_act(model, normalize))
+    return _AGENTS[key]
+
+
+def agent_env(env_id: str, case: dict, agent: dict):
+    """The env an agent acts in for a case: the case's env kwargs, inside the agent's wrapper
+    (a gains wrapper drives the agent's baseline, with the case's fixed gains under the
+    agent's ``baseline_kwargs``)."""
+    from baselines.train import wrap
+
+    kwargs = dict(agent.get("wrapper_kwargs") or {})
+    if agent["wrapper"] == "gains" and case.get("gains"):
+        kwargs["baseline_kwargs"] = {**case["gains"], **(kwargs.get("baseline_kwargs") or {})}
+    env = gym.make(env_id, **case.get("env_kwargs", {}))
+    try:
+        return wrap(env, agent["wrapper"], agent.get("baseline"), kwargs)
+    except Exception:
+        env.close()
+        raise
+
+
+def _agent_episode(env_id: str, case: dict, seed: int, act=None):
+    """One seeded episode of a case's agent (``case["agent"]``): the loaded model, ``act``
+    where given, or, for the random policy, uniform samples of the action space seeded with
+    ``seed``. Returns what :func:`run_episode` does."""
+    start = time.perf_counter()
+    agent = case["agent"]
+    env = agent_env(env_id, case, agent)
+    try:
+        obs, _ = env.reset(seed=seed, options=case.get("reset_options") or None)
+        if agent.get("random"):
+            space = env.action_space
+            space.seed(seed)
+
+            def act(_obs):
+                return space.sample()
+
+        elif act is None:
+            act = _loaded(agent)[1]
+        while True:
+            obs, _, terminated, truncated, info = env.step(act(obs))
+            if terminated or truncated:
+                break
+        log = getattr(env.unwrapped, "episode_log", None)
+        log = {k: np.array(v) for k, v in log.items()} if log else {}
+        metrics, params = info.get("episode_metrics", {}), info.get("episode_params", {})
+        return metrics, params, log, time.perf_counter() - start
+    finally:
+        env.close()
+
+
+def _agent_case(case: dict, agent: dict, baseline: str, trained_on) -> dict:
+    """A case's setting (scenario, conditions, env kwargs, reset options, seeds, fixed gains)
+    for an agent: no paper figures, the analytic baseline's name replaced."""
+    keep = ("scenario", "env_id", "conditions", "env_kwargs", "reset_options", "seeds")
+    out = {k: case[k] for k in keep if k in case}
+    if agent["wrapper"] == "gains" and case.get("gains"):
+        out["gains"] = case["gains"]
+    return {**out, "baseline": baseline, "agent": agent, "trained_on": trained_on}
+
+
+def setting_key(env_id: str, case: dict) -> str:
+    """What makes two cases the same episodes for an agent: the env id (its regime), the env
+    kwargs and the reset options (not the scenario's name, nor the analytic baseline)."""
+    setting = [env_id, regime(case), case.get("env_kwargs") or {}, case.get("reset_options") or {}]
+    return json.dumps(jsonable(setting), sort_keys=True)
+
+
+def _acts_on(env_id: str, case: dict, agent: dict, spaces) -> bool:
+    """Whether the agent can act in a case: its wrapper applies there and, where the agent's
+    ``spaces`` (observation, action) are known, the case's env has the same ones."""
+    try:
+        env = agent_env(env_id, case, agent)
+    except ValueError:
+        return False
+    try:
+        return spaces is None or (env.observation_space, env.action_space) == tuple(spaces)
+    finally:
+        env.close()
+
+
+def policy_jobs(args, agent: dict, spaces=None) -> list[tuple[str, dict, int]]:
+    """The (env id, case, seed) episodes of an agent (``baseline`` "policy:<name>") and of the
+    random policy in its action space ("policy:random") on every case of the selection it can
+    act on (see :func:`_acts_on`): one per setting (:func:`setting_key`: several analytic
+    scenarios on the same episodes give one agent row, named after the first), with the
+    cases' seeds; with a gains wrapper only the cases of the baseline it drives. ``--baseline``
+    filters the analytic rows only. ``--scenario training`` adds the run's own evaluation (see
+    :data:`TRAINING_SCENARIO`)."""
+    full = argparse.Namespace(**{**vars(args), "baseline": None})
+    random_agent = {k: agent.get(k) for k in ("wrapper", "baseline", "wrapper_kwargs")}
+    random_agent.update(name="random", random=True)
+    groups: dict[str, tuple[str, dict, list]] = {}
+    candidates = plan(full)
+    if agent.get("run") and args.scenario and TRAINING_SCENARIO in args.scenario:
+        run = agent["run"]
+        env_id = agent["trained_on"]
+        case = {
+            "scenario": TRAINING_SCENARIO,
+            "conditions": regime_of(env_id),
+            "env_kwargs": run["env_kwargs"],
+            "reset_options": run["reset_options"],
+        }
+        seeds = range(args.seeds) if args.seeds else run["seeds"]
+        candidates += [(env_id, case, int(s)) for s in seeds]
+    for env_id, case, seed in candidates:
+        if (
+            agent["wrapper"] == "gains"
+            and case.get("baseline", agent["baseline"]) != agent["baseline"]
+        ):
+            continue
+        key = setting_key(env_id, case)
+        if agent["wrapper"] == "gains":  # the driven baseline's fixed gains are the agent's too
+            key += json.dumps(jsonable(case.get("gains") or {}), sort_keys=True)
+        if key not in groups:
+            groups[key] = (env_id, case, [])
+        if seed not in groups[key][2]:
+            groups[key][2].append(seed)
+    jobs = []
+    for env_id, case, seeds in groups.values():
+        if not _acts_on(env_id, case, agent, spaces):
+            continue
+        named = POLICY_PREFIX + agent["name"]
+        for who, baseline in ((random_agent, RANDOM_POLICY), (agent, named)):
+            mine = _agent_case(case, who, baseline, agent.get("trained_on"))
+            jobs.extend((env_id, mine, seed) for seed in seeds)
+    return jobs
+
+
+def training_jobs(args, agent: dict) -> list[tuple[str, dict, int]]:
+    """The analytic baselines the run compared its agent with, on the run's own evaluation
+    (``--scenario training``; nothing otherwise)."""
+    run = agent.get("run")
+    if not run or not args.scenario or TRAINING_SCENARIO not in args.scenario:
+        return []
+    env_id = agent["trained_on"]
+    seeds = range(args.seeds) if args.seeds else run["seeds"]
+    jobs = []
+    for name in run["compare"]:
+        if args.baseline and name not in args.baseline:
+            continue
+        case = {
+            "scenario": TRAINING_SCENARIO,
+            "baseline": name,
+            "conditions": regime_of(env_id),
+            "env_kwargs": run["env_kwargs"],
+            "reset_options": run["reset_options"],
+        }
+        jobs.extend((env_id, case, int(s)) for s in seeds)
+    return jobs
+
+
+def ordered(jobs: list) -> list:
+    """The jobs with each scenario's agent rows after its analytic rows (random policy first)."""
+    first = {}
+    for env_id, case, _ in jobs:
+        first.setdefault((base_id(env_id), case["scenario"]), len(first))
+
+    def rank(item):
+        i, (env_id, case, _) = item
+        name = case["baseline"]
+        sub = 0 if not is_policy(name) else (1 if name == RANDOM_POLICY else 2)
+        return first[(base_id(env_id), case["scenario"])], sub, i
+
+    return [job for _, job in sorted(enumerate(jobs), key=rank)]
+
+
+# --------------------------------------------------------------------------- normalised score
+def episode_value(metrics: dict, metric: str) -> float | None:
+    """An episode's value of the score's metric: NaN and an unstable (blown-up) episode count as
+    +inf, the worst value; None where the episode has no such metric."""
+    if metrics.get("unstable"):
+        return math.inf
+    if metric not in metrics:
+        return None
+    v = metrics[metric]
+    if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
+        return None
+    v = float(v)
+    return math.inf if math.isnan(v) else v
+
+
+def normalized(agent: float, random: float, best: float) -> tuple[float | None, str]:
+    """100 (random - agent) / (random - best): 0 the random policy, 100 the best analytic
+    baseline; (None, why) where the references give no scale; -inf for an agent that never
+    reaches a finite value (inf or NaN: never settles, blows up) on a finite scale."""
+    if not math.isfinite(best):
+        return None, "no analytic baseline finite"
+    if not math.isfinite(random):
+        return None, "random policy not finite"
+    if random <= best:
+        return None, "random policy as good as the best analytic baseline"
+    if not math.isfinite(agent):
+        return -math.inf, "agent not finite"
+    return 100.0 * (random - agent) / (random - best), ""
+
+
+def normalized_scores(records: list[dict], settings: list[str] | None = None) -> dict:
+    """Per policy ("policy:<name>", the random one excepted) and env (base id): the primary
+    metric (:func:`primary_metric`), per case the random policy's and the best analytic
+    baseline's mean over seeds, the policy's, its score (see :func:`normalized`), and the mean
+    score over the cases that have one. A case: the records of one setting (``settings``, one
+    key per record, see :func:`setting_key`; by default the env, scenario and conditions), so
+    the best analytic baseline is the best of every scenario run on the agent's episodes."""
+    values = defaultdict(lambda: defaultdict(list))  # case -> name -> [value per seed]
+    where = {}  # case -> (env, scenario, conditions) of its random policy's rows
+    for i, r in enumerate(records):
+        metric = primary_metric(r["env"])
+        v = None if metric is None else episode_value(r["metrics"], metric)
+        conditions = r.get("conditions", "ideal")
+        key = settings[i] if settings else (base_id(r["env"]), r["scenario"], conditions)
+        if r["baseline"] == RANDOM_POLICY:
+            where[key] = (base_id(r["env"]), r["scenario"], conditions)
+        if v is not None:
+            values[key][r["baseline"]].append(v)
+    out = defaultdict(dict)
+    for key, by_name in values.items():
+        if RANDOM_POLICY not in by_name:
+            continue
+        env_id, scenario, conditions = where[key]
+        means = {n: float(np.mean(v)) for n, v in by_name.items()}
+        analytic = {n: v for n, v in means.items() if not is_policy(n)}
+        best_name = min(analytic, key=analytic.get) if analytic else None
+        best = analytic[best_name] if analytic else math.nan
+        for name, value in means.items():
+            if not is_policy(name) or name == RANDOM_POLICY:
+                continue
+            score, note = normalized(value, means[RANDOM_POLICY], best)
+            env = out[name].setdefault(
+                env_id, {"metric": primary_metric(env_id), "cases": [], "mean": None}
+            )
+            env["cases"].append(
+                {
+                    "scenario": scenario,
+                    "conditions": conditions,
+                    "policy": value,
+                    "random": means[RANDOM_POLICY],
+                    "best_analytic": best,
+                    "best_baseline": best_name,
+                    "score": score,
+                    "note": note,
+                }
+            )
+    for envs in out.values():
+        for env in envs.values():
+            scored = [c["score"] for c in env["cases"] if c["score"] is not None]
+            env["mean"] = float(np.mean(scored)) if scored else None
+            env["cases_scored"] = len(scored)
+    return dict(out)
+
+
+def attach_scores(records: list[dict], scores: dict) -> None:
+    """Give each policy record its case's score and its env's mean (``"normalized_score"``)."""
+    for r in records:
+        env = scores.get(r["baseline"], {}).get(base_id(r["env"]))
+        if env is None:
+            continue
+        for c in env["cases"]:
+            if (c["scenario"], c["conditions"]) == (r["scenario"], r.get("conditions", "ideal")):
+                r["normalized_score"] = {
+                    "metric": env["metric"],
+                    **{k: c[k] for k in ("score", "random", "best_analytic", "best_baseline")},
+                    "note": c["note"],
+                    "env_mean": env["mean"],
+                }
+
+
+def score_table(scores: dict) -> str:
+    """The normalised scores as markdown: a row per case, a mean row per env."""
+    if not scores:
+        return ""
+    out = [
+        "\n### Normalised scores\n",
+        "0 = the random policy (uniform samples of the agent's action space), 100 = the best "
+        "analytic baseline, on the env's metric (lower is better; mean over seeds; an episode "
+        "that blows up or whose metric is NaN counts as inf). A case scores -inf where the "
+        "agent's mean is inf, and none where the references are not finite or do not differ.\n",
+        "| policy | env | scenario | conditions | metric | random | best analytic | policy "
+        "| score |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for name, envs in scores.items():
+        for env_id, env in envs.items():
+            for c in env["cases"]:
+                score = _fmt(c["score"]) if c["score"] is not None else f"— ({c['note']})"
+                best = f"{_fmt(c['best_analytic'])} ({c['best_baseline']})"
+                out.append(
+                    f"| {name} | {env_id} | {c['scenario']} | {c['conditions']} | "
+                    f"{env['metric']} | {_fmt(c['random'])} | {best} | {_fmt(c['policy'])} | "
+                    f"{score} |"
+                )
+            mean = _fmt(env["mean"]) if env["mean"] is not None else "—"
+            out.append(
+                f"| {name} | {env_id} | **mean** ({env['cases_scored']}/{len(env['cases'])} "
+                f"cases) | | | | | | **{mean}** |"
+            )
+    return "\n".join(out) + "\n"
+
+
 def parse_args(argv):
     p = argparse.ArgumentParser(
         description="Evaluate the analytic baselines on the papers' "
@@ -437,6 +909,26 @@ def parse_args(argv):
         action="store_true",
         help="keep the episodes DIR/episodes.jsonl already holds and run only the missing ones",
     )
+    agent = p.add_argument_group(
+        "an agent as one more row of each table (with the random policy and the normalised score)"
+    )
+    agent.add_argument(
+        "--policy",
+        default=None,
+        metavar="PATH.zip",
+        help="a stable-baselines3 model; a baselines.train run folder's (model.zip or a "
+        "checkpoint) brings its env, algo, wrapper and VecNormalize statistics",
+    )
+    agent.add_argument("--algo", choices=("ppo", "sac", "dqn"), default=None)
+    agent.add_argument("--wrapper", choices=WRAPPER_NAMES, default=None)
+    agent.add_argument(
+        "--wrapper-kwargs",
+        default=None,
+        help='JSON dict over the run\'s wrapper kwargs ("baseline": the law a gains agent drives)',
+    )
+    agent.add_argument(
+        "--name", default=None, help="the agent's row: policy:NAME (default: the run folder's name)"
+    )
     args = p.parse_args(argv)
     if args.workers < 1:
         p.error("--workers must be >= 1")
@@ -453,6 +945,40 @@ def parse_args(argv):
             p.error(f"--conditions takes a comma-separated list of {REGIMES}, got {bad or '-'}")
     if args.seeds is not None and args.seeds < 1:
         p.error("--seeds must be >= 1")
+    args.agent = None
+    if args.policy is None:
+        given = [o for o in ("algo", "wrapper", "wrapper_kwargs", "name") if getattr(args, o)]
+        if given:
+            p.error(f"--{given[0].replace('_', '-')} describes an agent: it needs --policy")
+        return args
+    if args.robustness:
+        p.error("--policy scores an agent on the evaluation cases, not on --robustness")
+    try:
+        kwargs = json.loads(args.wrapper_kwargs) if args.wrapper_kwargs else {}
+    except json.JSONDecodeError as e:
+        p.error(f"--wrapper-kwargs must be JSON: {e}")
+    if not isinstance(kwargs, dict):
+        p.error(f"--wrapper-kwargs must be a JSON dict, got {kwargs!r}")
+    try:
+        args.agent = load_agent(
+            args.policy,
+            args.algo,
+            args.wrapper,
+            kwargs,
+            args.name,
+            (args.env or [None])[0],
+        )
+    except ValueError as e:
+        p.error(str(e))
+    trained_on = args.agent["trained_on"]
+    for env_id in args.env or []:
+        if trained_on is not None and base_id(env_id) != base_id(trained_on):
+            p.error(f"the agent was trained on {trained_on}, not on {env_id}")
+    if not args.env:  # the agent's own env, both regimes (as for the baselines)
+        if trained_on is None:
+            p.error(f"{args.policy} has no run folder saying its env: give --env ID")
+        base = base_id(trained_on)
+        args.env = [base] + ([hardware_id(base)] if hardware_id(base) else [])
     return args
 
 
@@ -612,11 +1138,111 @@ class _Store:
         return self.logs / f"{key}.npz"
 
 
+def _record(env_id: str, case: dict, seed: int, metrics: dict, wall: float) -> dict:
+    """An episode's record in results.json (an agent's also says what it was trained on)."""
+    record = {
+        **identity(env_id, case, seed),
+        "metrics": metrics,
+        "paper": case.get("paper", {}),
+        "wall_s": wall,
+    }
+    if "agent" in case:
+        record["agent"] = case["agent"].get("name")
+        record["trained_on"] = case.get("trained_on")
+        record["wrapper"] = case["agent"]["wrapper"]
+    return record
+
+
+def score_policy(
+    act,
+    env_id: str,
+    wrapper: str = "none",
+    baseline: str | None = None,
+    wrapper_kwargs: dict | None = None,
+    *,
+    name: str = "agent",
+    quick: bool = True,
+    seeds: int | None = None,
+    conditions=None,
+    scenarios=None,
+    baselines=None,
+    observation_space=None,
+    action_space=None,
+) -> list[dict]:
+    """Score any callable ``act(obs) -> action`` as ``--policy`` scores a model: on every
+    evaluation case of ``env_id`` (both regimes unless ``conditions``, e.g. ``["ideal"]``) it
+    can act on, beside the analytic baselines and the random policy, in this process.
+
+    ``act`` sees the observation of ``env_id`` inside ``wrapper`` (none | gains | impedance;
+    gains drives ``baseline``; ``wrapper_kwargs`` to its constructor). ``seeds``: seeds 0..N-1
+    instead of each case's; ``scenarios``: only these; ``baselines``: only these analytic rows
+    (``[]``: none, and no normalised score);
+    ``observation_space``/``action_space``: where given, cases whose spaces differ are skipped.
+    Returns the records (as in results.json: the analytic baselines', "policy:random"'s and
+    "policy:<name>"'s; the agent's with ``"normalized_score"``)."""
+    if wrapper not in WRAPPER_NAMES:
+        raise ValueError(f"unknown wrapper {wrapper!r}; expected one of {WRAPPER_NAMES}")
+    if wrapper == "gains" and baseline is None:
+        raise ValueError("wrapper 'gains' needs baseline=NAME (the law whose gains it sets)")
+    if not callable(act):
+        raise ValueError(f"act must be a callable obs -> action, got {type(act).__name__}")
+    if name == "random":
+        raise ValueError("the name 'random' is the random policy's; pass another name")
+    if env_id not in contactgym.env_ids():
+        raise ValueError(f"unknown env {env_id!r}; registered: {contactgym.env_ids()}")
+    if conditions is not None and (not conditions or set(conditions) - set(REGIMES)):
+        raise ValueError(f"conditions must be a list of {REGIMES}, got {conditions!r}")
+    if seeds is not None and seeds < 1:
+        raise ValueError("seeds must be >= 1")
+    base = base_id(env_id)
+    args = argparse.Namespace(
+        env=[base] + ([hardware_id(base)] if hardware_id(base) else []),
+        conditions=list(conditions) if conditions is not None else None,
+        quick=quick,
+        seeds=seeds,
+        scenario=list(scenarios) if scenarios is not None else None,
+        baseline=None,
+        robustness=False,
+    )
+    agent = {
+        "name": name,
+        "wrapper": wrapper,
+        "baseline": baseline,
+        "wrapper_kwargs": dict(wrapper_kwargs or {}),
+        "trained_on": env_id,
+        "run": None,
+    }
+    spaces = None
+    if observation_space is not None and action_space is not None:
+        spaces = (observation_space, action_space)
+    analytic = [j for j in plan(args) if baselines is None or j[1]["baseline"] in baselines]
+    jobs = ordered(analytic + policy_jobs(args, agent, spaces))
+    records = []
+    settings = [setting_key(env_id_, case) for env_id_, case, _ in jobs]
+    for env_id_, case, seed in jobs:
+        if case.get("agent") is agent:
+            metrics, _, _, wall = _agent_episode(env_id_, case, seed, act)
+        else:
+            metrics, _, _, wall = run_episode(env_id_, case, seed)
+        records.append(_record(env_id_, case, seed, metrics, wall))
+    attach_scores(records, normalized_scores(records, settings))
+    return records
+
+
 def main(argv=None) -> int:
     args = parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     jobs = plan(args)
+    if args.agent is not None:
+        model = _loaded(args.agent)[0]
+        spaces = (model.observation_space, model.action_space)
+        jobs = ordered(
+            jobs + training_jobs(args, args.agent) + policy_jobs(args, args.agent, spaces)
+        )
+        if not any(is_policy(case["baseline"]) for _, case, _ in jobs):
+            print(f"the agent {args.policy} can act on no case of the selection", file=sys.stderr)
+            return 1
     if not jobs:
         print("nothing to run: no evaluation case matches the selection", file=sys.stderr)
         return 1
@@ -672,12 +1298,7 @@ def main(argv=None) -> int:
     for (env_id, case, seed), key in zip(jobs, keys, strict=True):
         r = done[key]
         metrics = from_jsonable(r["metrics"])
-        record = {
-            **identity(env_id, case, seed),
-            "metrics": metrics,
-            "paper": case.get("paper", {}),
-            "wall_s": r["wall_s"],
-        }
+        record = _record(env_id, case, seed, metrics, r["wall_s"])
         if args.robustness:
             record.update(
                 robustness=case["robustness"],
@@ -685,8 +1306,10 @@ def main(argv=None) -> int:
                 metric_label=case.get("metric_label", case["metric"]),
             )
         records.append(record)
-        if not args.no_plots and not args.robustness:
+        if not args.no_plots and not args.robustness and "agent" not in case:
             runs[env_id].append((case, seed, metrics, store.log(key)))
+    scores = normalized_scores(records, [setting_key(env_id, case) for env_id, case, _ in jobs])
+    attach_scores(records, scores)
     name = "robustness" if args.robustness else "results"
     (out / f"{name}.json").write_text(json.dumps(jsonable(records), indent=1))
     plots = []
@@ -701,7 +1324,7 @@ def main(argv=None) -> int:
             "Produced by `python -m baselines.evaluate --robustness`.\n"
         )
     else:
-        table = markdown_table(records)
+        table = markdown_table(records) + score_table(scores)
         for env_id, env_runs in runs.items():
             where = out / "hardware" if env_id in HARDWARE_IDS else out
             plots += make_plots(base_id(env_id), env_runs, where)

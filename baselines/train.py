@@ -201,16 +201,21 @@ def score(episodes: list[tuple[dict, dict]]) -> dict:
     return summarise([m for m, _ in episodes], {k for _, p in episodes for k in p})
 
 
+def compared(setup: Setup) -> list[str]:
+    """The analytic baselines a run scores its agent beside: ``--compare``, else the driven
+    baseline, fixed and mass_switching with the impedance wrapper, else the env's first."""
+    if setup.args.compare is not None:
+        return list(setup.args.compare)
+    if setup.wrapper == "impedance":
+        return ["fixed", "mass_switching"]
+    return [setup.baseline or contactgym.list_baselines(setup.args.env)[0]]
+
+
 def _evaluate(setup: Setup, act, seeds: list[int]) -> dict:
     """The agent (``act``) and the analytic baselines on the same seeds and options, with
     progress."""
     args = setup.args
-    if args.compare is not None:
-        compare = list(args.compare)
-    elif setup.wrapper == "impedance":
-        compare = ["fixed", "mass_switching"]
-    else:
-        compare = [setup.baseline or contactgym.list_baselines(args.env)[0]]
+    compare = compared(setup)
     total = len(seeds) * (1 + len(compare))
     progress = Progress("evaluate", total, "episodes", args.progress, fractional=True)
     state = {"done": 0, "now": ""}  # episodes done, the episode running
@@ -454,6 +459,24 @@ def run(config, callbacks=()) -> dict:
             ) from None
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    seeds = [EVAL_SEED + i for i in range(args.eval_episodes)]
+    normalize = params.get("normalize", False)
+    # what `python -m baselines.evaluate --policy DIR/model.zip` reads to rebuild the agent's env
+    config = {
+        "env": args.env,
+        "algo": args.algo,
+        "wrapper": setup.wrapper,
+        "baseline": setup.baseline,
+        "wrapper_kwargs": setup.wrapper_kwargs,
+        "env_kwargs": args.env_kwargs,
+        "reset_options": args.reset_options,
+        "seed": args.seed,
+        "timesteps": timesteps,
+        "normalize": bool(normalize),
+        "eval_seeds": seeds,
+        "compare": compared(setup),
+    }
+    (out / "config.json").write_text(json.dumps(jsonable(config), indent=1))
     policy = params.get("policy", "MultiInputPolicy")
     n_envs = int(params.get("n_envs", 1))
     algo_kwargs = {k: v for k, v in params.items() if k not in ZOO_KEYS + ("baseline", "vec_env")}
@@ -468,7 +491,6 @@ def run(config, callbacks=()) -> dict:
         else DummyVecEnv(fns)
     )
     vec.seed(args.seed)
-    normalize = params.get("normalize", False)
     if normalize:
         # rl-zoo3: true, or "dict(norm_obs=..., norm_reward=...)"
         kwargs = {"norm_obs": True, "norm_reward": False}
@@ -509,7 +531,6 @@ def run(config, callbacks=()) -> dict:
     plot_curve(out)
 
     # final evaluation: the agent and the analytic baselines on the same seeds and options
-    seeds = [EVAL_SEED + i for i in range(args.eval_episodes)]
     act = agent_act(model, vec.normalize_obs if normalize else None)
     scores = (
         _evaluate(setup, act, seeds)
@@ -527,6 +548,8 @@ def run(config, callbacks=()) -> dict:
         "train_wall_s": train_s,
         "eval_seeds": seeds,
         "reset_options": args.reset_options,
+        "env_kwargs": args.env_kwargs,
+        "normalize": bool(normalize),
         **scores,
     }
     (out / "eval.json").write_text(json.dumps(jsonable(result), indent=1))
