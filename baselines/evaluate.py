@@ -3,6 +3,9 @@
     python -m baselines.evaluate [--env ID ...] [--baseline NAME ...] [--scenario NAME ...]
                                  [--seeds N] [--quick | --full] [--out DIR] [--no-plots]
                                  [--workers N | --ray [--address HOST:PORT]] [--resume]
+                                 [--policy PATH.zip [--algo ppo|sac|dqn]
+                                  [--wrapper none|gains|impedance] [--wrapper-kwargs JSON]
+                                  [--name NAME]]
 
 Each env module publishes ``evaluation_cases(quick)``: the scenarios, baselines, seeds and the
 paper's reported figures. For every case and seed this script runs one episode with the analytic
@@ -23,6 +26,15 @@ which episodes finish, ``results.json`` and ``results.md`` list them in the seri
 Ctrl-C stops the run at once (the episodes still running are dropped, the finished ones stay in
 ``episodes.jsonl`` for ``--resume``). Progress: a bar on a terminal, else a plain line every
 10 % or 30 s on stdout (a log).
+
+``--policy`` adds an agent (a stable-baselines3 model; a ``baselines.train`` run folder's
+brings its env, algo, wrapper and VecNormalize statistics, see :func:`load_agent`) as one more
+row, ``policy:<name>``, under the analytic rows of every case it can act on (one per setting,
+see :func:`policy_jobs`), with ``policy:random`` (uniform samples of its action space, seeded
+per episode) and the normalised score (0 = random, 100 = the best analytic baseline, see
+:func:`normalized_scores`) in ``results.json`` and ``results.md``. Without ``--env``: the agent's
+own env, both regimes. ``--scenario training`` replays the run's own final evaluation.
+:func:`score_policy` does the same for any callable ``obs -> action`` from Python.
 
 The default is the quick set (a few minutes on a 2-core laptop); ``--full`` runs the complete
 reproductions. Runs are seeded: a second run with the same seeds gives the same numbers.
