@@ -1206,6 +1206,8 @@ def score_policy(
         raise ValueError(f"conditions must be a list of {REGIMES}, got {conditions!r}")
     if seeds is not None and seeds < 1:
         raise ValueError("seeds must be >= 1")
+    if scenarios is not None and not list(scenarios):
+        raise ValueError("scenarios must name at least one scenario (None: every one)")
     base = base_id(env_id)
     args = argparse.Namespace(
         env=[base] + ([hardware_id(base)] if hardware_id(base) else []),
