@@ -867,7 +867,13 @@ def parse_args(argv):
     )
     p.add_argument("--env", nargs="+", default=None, help="env ids (default: all registered)")
     p.add_argument("--baseline", nargs="+", default=None, help="only these baselines")
-    p.add_argument("--scenario", nargs="+", default=None, help="only these scenarios")
+    p.add_argument(
+        "--scenario",
+        nargs="+",
+        default=None,
+        help="only these scenarios (with --policy of a baselines.train run, 'training' is the "
+        "run's own final evaluation: its env kwargs, reset options and seeds)",
+    )
     p.add_argument(
         "--seeds",
         type=int,
@@ -931,8 +937,12 @@ def parse_args(argv):
         help="a stable-baselines3 model; a baselines.train run folder's (model.zip or a "
         "checkpoint) brings its env, algo, wrapper and VecNormalize statistics",
     )
-    agent.add_argument("--algo", choices=("ppo", "sac", "dqn"), default=None)
-    agent.add_argument("--wrapper", choices=WRAPPER_NAMES, default=None)
+    agent.add_argument(
+        "--algo", choices=("ppo", "sac", "dqn"), default=None, help="default: the run's"
+    )
+    agent.add_argument(
+        "--wrapper", choices=WRAPPER_NAMES, default=None, help="default: the run's, else none"
+    )
     agent.add_argument(
         "--wrapper-kwargs",
         default=None,
@@ -1160,8 +1170,9 @@ def _record(env_id: str, case: dict, seed: int, metrics: dict, wall: float) -> d
     }
     if "agent" in case:
         record["agent"] = case["agent"].get("name")
-        record["trained_on"] = case.get("trained_on")
         record["wrapper"] = case["agent"]["wrapper"]
+        if not case["agent"].get("random"):
+            record["trained_on"] = case.get("trained_on")
     return record
 
 
