@@ -8,12 +8,15 @@
 (``contactgym-train`` is the same command.) Hyperparameters come from
 ``baselines/hyperparams/<algo>.yml`` in rl-zoo3's format (one entry per env id with ``policy``,
 ``n_timesteps``, ``n_envs``, optional ``env_wrapper`` and the algorithm's keyword arguments), so
-rl-zoo3 users can reuse them. The run writes to DIR: ``model.zip`` (with ``vecnormalize.pkl``
-where the entry normalises), ``checkpoints/`` (each with its VecNormalize statistics),
-``monitor*.csv``, ``training_curve.png``, and ``eval.json`` with the trained agent's episode
-metrics next to the analytic baselines' on the same seeds and reset options (the same metrics as
-``baselines.evaluate``; the environment parameters of each evaluation episode, such as
-Impact-v0's drawn wall, apart under ``episode_params``).
+rl-zoo3 users can reuse them. The run writes to DIR: ``config.json`` first (env, algo, wrapper,
+driven baseline, wrapper kwargs, env kwargs, reset options, seed, whether it normalises, the
+evaluation seeds and compared baselines: what ``python -m baselines.evaluate --policy
+DIR/model.zip`` reads to score the agent on the benchmark), ``model.zip`` (with
+``vecnormalize.pkl`` where the entry normalises), ``checkpoints/`` (each with its VecNormalize
+statistics), ``monitor*.csv``, ``training_curve.png``, and ``eval.json`` with the trained
+agent's episode metrics next to the analytic baselines' on the same seeds and reset options (the
+same metrics as ``baselines.evaluate``; the environment parameters of each evaluation episode,
+such as Impact-v0's drawn wall, apart under ``episode_params``).
 
 The final evaluation resets with the seeds ``EVAL_SEED`` (10000), 10001, ...: held-out
 episodes, the same for every run. Progress of both phases, training and the final evaluation: a
