@@ -242,3 +242,44 @@ def test_gain_schedule_decision_period_and_l1_change_penalty():
     env.step(np.array([1.0]))  # a new episode's first decision is free again
     env.reset(seed=1)
     assert env.step(np.array([-1.0]))[4]["reward_terms"]["change_penalty"] == 0.0
+
+
+def test_gain_schedule_relative_starts_at_the_tuned_baseline_every_episode():
+    """relative=True: the zero action is the baseline with the gains it tuned for the episode's
+    nominal conditions (pid_local's hardware gains on the hardware profile), bitwise, in every
+    episode; an action scales them, an array gain entry by entry."""
+    import gymnasium as gym
+
+    import contactgym
+
+    kwargs = {}
+    env = GainSchedule(
+        gym.make("contactgym/SurfaceTrackingHardware-v0", **kwargs),
+        "pid_local",
+        gains=["kp", "kv", "kF"],
+        ranges={"kp": (0.5, 2.0), "kv": (0.5, 2.0)},
+        relative=True,
+    )
+    check_env(env, skip_render_check=True)
+    ref_env = gym.make("contactgym/SurfaceTrackingHardware-v0", **kwargs)
+    ref = contactgym.make_baseline(ref_env, "pid_local")
+    for seed in (0, 1):  # the second episode starts from the tuned gains again
+        obs, _ = env.reset(seed=seed)
+        ref_obs, _ = ref_env.reset(seed=seed)
+        ref.reset(seed=seed)
+        for _ in range(20):
+            obs, _, _, _, info = env.step(np.zeros(3, np.float32))
+            ref_obs, *_ = ref_env.step(ref(ref_obs))
+            assert np.array_equal(obs["q"], ref_obs["q"])
+        assert info["gains"]["kp"] == pytest.approx(ref.gains["kp"], rel=1e-12)
+    assert ref.gains["kp"] == 5000.0  # the hardware set, not the ideal 1500
+    _, _, _, _, info = env.step(np.array([1.0, -1.0, 0.0], np.float32))
+    assert info["gains"]["kp"] == pytest.approx(10000.0)
+    assert info["gains"]["kv"] == pytest.approx(75.0)
+    with pytest.raises(ValueError, match="relative"):
+        GainSchedule(ref_env, "pid_local", relative="yes")
+    wide = GainSchedule(ref_env, "pid_local", gains=["kv"], relative=True)  # (0.25, 4) x 150
+    with pytest.raises(ValueError, match="admissible range"):
+        wide.reset(seed=0)
+    env.close()
+    ref_env.close()

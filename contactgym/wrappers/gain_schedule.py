@@ -30,6 +30,14 @@ class GainSchedule(gym.Wrapper, gym.utils.RecordConstructorArgs):
         baseline_kwargs: fixed gain overrides passed to ``make_baseline``.
         decision_period: control steps each choice of gains is held for (1 = every step); an
             episode of N control steps is ceil(N / decision_period) decisions.
+        relative: the action sets factors of the baseline's own gains instead of the gains:
+            each chosen value multiplies the gain the baseline tuned for the episode (at reset,
+            for the nominal conditions of its context: the hardware gains on a hardware
+            profile), entry by entry for an array gain (per-axis gains keep their ratios).
+            ``ranges`` are then factor ranges (default (0.25, 4) for every gain, always
+            log-uniform, ``log_scale`` is not used),
+            and the zero action is the tuned baseline exactly when the range is symmetric in
+            log (low * high = 1): an agent starts from the analytic law and learns corrections.
         change_penalty: against chattering gains: subtracted from a decision's reward, times
             the L1 norm of the change of the normalised action from the previous decision's
             (sum of |a_i - a_i'| over the k gains, each in [-1, 1], so at most 2 k per
@@ -55,6 +63,7 @@ class GainSchedule(gym.Wrapper, gym.utils.RecordConstructorArgs):
         baseline_kwargs=None,
         decision_period: int = 1,
         change_penalty: float = 0.0,
+        relative: bool = False,
     ):
         decision_period, change_penalty = decision_settings(decision_period, change_penalty)
         gym.utils.RecordConstructorArgs.__init__(
@@ -67,13 +76,28 @@ class GainSchedule(gym.Wrapper, gym.utils.RecordConstructorArgs):
             baseline_kwargs=baseline_kwargs,
             decision_period=decision_period,
             change_penalty=change_penalty,
+            relative=relative,
         )
         gym.Wrapper.__init__(self, env)
         self.decision_period = decision_period
         self.change_penalty = change_penalty
+        if not isinstance(relative, bool):
+            raise ValueError(f"relative must be True or False, got {relative!r}")
+        self.relative = relative
         self.policy = contactgym.make_baseline(env, baseline, **(baseline_kwargs or {}))
         self._initial_gains = dict(self.policy.gains)  # restored at every reset
-        available = self.policy.gain_ranges
+        self._tuned = None  # relative: the gains the baseline tuned at this episode's reset
+        # relative: an untouched instance of the baseline, whose reset gives the tuned gains
+        # (the driven one remembers the gains the agent set as explicit)
+        self._reference = (
+            contactgym.make_baseline(env, baseline, **(baseline_kwargs or {})) if relative else None
+        )
+        # the ranges the chosen values must stay in: factors (relative) or the gains' own
+        available = (
+            {g: (0.0, np.inf) for g in self.policy.default_gains}
+            if relative
+            else self.policy.gain_ranges
+        )
         ranges = dict(ranges or {})
         unknown = set(ranges) - set(self.policy.default_gains)
         if unknown:
@@ -85,8 +109,11 @@ class GainSchedule(gym.Wrapper, gym.utils.RecordConstructorArgs):
             gains = [
                 g
                 for g in self.policy.default_gains
-                if np.all(np.isfinite(ranges.get(g, available.get(g, (-np.inf, np.inf)))))
+                if relative
+                or np.all(np.isfinite(ranges.get(g, available.get(g, (-np.inf, np.inf)))))
             ]
+        if relative:
+            ranges = {g: ranges.get(g, (0.25, 4.0)) for g in gains}
         gains = list(gains)
         if not gains:
             raise ValueError(f"no gain to schedule for baseline {baseline!r}")
@@ -117,7 +144,11 @@ class GainSchedule(gym.Wrapper, gym.utils.RecordConstructorArgs):
             lows.append(lo)
             highs.append(hi)
         self.low, self.high = np.array(lows), np.array(highs)
-        if log_scale == "auto":
+        if relative:  # factors: log-uniform, so 1/f and f are equally far from the zero action
+            if np.any(self.low <= 0):
+                raise ValueError(f"relative factor ranges must be > 0, got {ranges}")
+            self.log = np.full(len(gains), True)
+        elif log_scale == "auto":
             self.log = (self.low > 0) & (self.high >= 10 * self.low)
         else:
             self.log = np.full(len(gains), bool(log_scale))
@@ -154,6 +185,21 @@ class GainSchedule(gym.Wrapper, gym.utils.RecordConstructorArgs):
         obs, info = self.env.reset(seed=seed, options=options)
         self.policy.gains = dict(self._initial_gains)
         self.policy.reset(seed=seed)
+        if self.relative:
+            self._reference.reset(seed=seed)
+            tuned = self._reference.gains
+            self._tuned = {g: np.asarray(tuned[g], float) for g in self.gain_names}
+            admissible = self.policy.gain_ranges
+            for g, lo, hi in zip(self.gain_names, self.low, self.high, strict=True):
+                a_lo, a_hi = admissible.get(g, (-np.inf, np.inf))
+                values = np.concatenate(
+                    [np.ravel(self._tuned[g] * lo), np.ravel(self._tuned[g] * hi)]
+                )
+                if np.any(values < a_lo) or np.any(values > a_hi):
+                    raise ValueError(
+                        f"factors ({lo}, {hi}) of gain {g!r} (tuned {self._tuned[g].tolist()}) "
+                        f"leave its admissible range ({a_lo}, {a_hi})"
+                    )
         self._obs_env = obs
         self._last_action = np.zeros(len(self.gain_names))
         self._decided = False
@@ -162,9 +208,18 @@ class GainSchedule(gym.Wrapper, gym.utils.RecordConstructorArgs):
     def step(self, action):
         a = unit_box_action(action, self.action_space.shape)
         gains = self.gains_for(a)
+        if self.relative:  # the tuned gains times the chosen factors
+            gains = {
+                k: (self._tuned[k] * v).tolist()
+                if self._tuned[k].ndim
+                else float(self._tuned[k] * v)
+                for k, v in gains.items()
+            }
         self.policy.set_gains(
             **{
-                k: np.full_like(np.asarray(self.policy.gains[k], float), v)
+                k: np.asarray(v, float)
+                if np.ndim(v)
+                else np.full_like(np.asarray(self.policy.gains[k], float), v)
                 if np.ndim(self.policy.gains[k])
                 else v
                 for k, v in gains.items()
