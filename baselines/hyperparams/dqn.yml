@@ -33,3 +33,27 @@ contactgym/Impact-v0:
   gradient_steps: 1
   gamma: 0.99
   policy_kwargs: "dict(net_arch=[64, 64])"
+
+# the same switching task under paper 003's hardware conditions (velocity and acceleration
+# noise, force-sensor noise, K_e drawn per episode): each decision held for 10 control periods
+# (100 us, 500 decisions per 50 ms episode), a small price per mass switch against chattering
+contactgym/ImpactHardware-v0:
+  policy: MultiInputPolicy
+  n_timesteps: 100000
+  n_envs: 1
+  env_wrapper:
+    - contactgym.wrappers.ImpedanceSwitch:
+        decision_period: 10
+        change_penalty: 0.02
+  normalize: "dict(norm_obs=True, norm_reward=False)"
+  learning_starts: 5000
+  buffer_size: 100000
+  batch_size: 128
+  learning_rate: 0.0005
+  exploration_fraction: 0.2
+  exploration_final_eps: 0.01
+  target_update_interval: 2000
+  train_freq: 8
+  gradient_steps: 1
+  gamma: 0.99
+  policy_kwargs: "dict(net_arch=[64, 64])"
