@@ -297,3 +297,32 @@ def test_tensorboard_logs_are_written(tmp_path):
     assert train.main(argv) == 0
     events = list((tmp_path / "tb").rglob("events.out.tfevents.*"))
     assert events and all(f.stat().st_size > 0 for f in events)
+
+
+@pytest.mark.slow
+def test_rl_report_trains_scores_and_resumes(tmp_path, monkeypatch):
+    """rl_report on a smoke scale: the seed trains, is scored by evaluate --policy on its own
+    held-out episodes (the agent's metrics equal those training printed) beside its analytic
+    baselines and the random policy, and --resume reuses both without training again."""
+    from baselines import rl_report
+
+    argv = ["--experiment", "impact_switching", "--seeds", "0", "--out", str(tmp_path)]
+    argv += ["--timesteps-scale", "0.01", "--eval-episodes", "2"]
+    assert rl_report.main(argv) == 0
+    run = tmp_path / "impact_switching" / "seed0"
+    trained = json.loads((run / "eval.json").read_text())
+    summary = json.loads((tmp_path / "impact_switching.json").read_text())
+    rows = summary["rows"]
+    assert set(rows) == {"learned", "fixed", "mass_switching", "random"}
+    assert rows["learned"][0]["peak_force_N"] == pytest.approx(
+        trained["agent"]["peak_force_N"], rel=1e-12
+    )
+    assert summary["normalized_score"][0]["metric"] == "peak_force_N"
+    md = (tmp_path / "rl_results.md").read_text()
+    assert "## impact_switching" in md and "| random |" in md and "Normalised score" in md
+
+    def no_training(argv):
+        raise AssertionError("--resume trained again")
+
+    monkeypatch.setattr(rl_report.train, "main", no_training)
+    assert rl_report.main([*argv, "--resume"]) == 0
