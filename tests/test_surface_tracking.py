@@ -208,8 +208,12 @@ def test_random_distribution_documented():
     assert set(d) >= {"kind", "plane", "circle"}
     cases = evaluation_cases(quick=False)
     rnd = [c for c in cases if c["scenario"] == "random"]
-    assert {c["baseline"] for c in rnd} == {"pid_local", "adaptive"}
-    assert all(len(c["seeds"]) == 20 for c in rnd)
+    assert {(c["baseline"], c.get("conditions", "ideal"), len(c["seeds"])) for c in rnd} == {
+        ("pid_local", "ideal", 20),
+        ("adaptive", "ideal", 20),
+        ("pid_local", "hardware", 3),
+        ("adaptive", "hardware", 3),
+    }
     assert all(c["scenario"] != "random" for c in evaluation_cases(quick=True))
 
 
@@ -663,7 +667,7 @@ def test_conditions_page_shows_the_declared_profile():
 def test_evaluation_and_robustness_cases():
     full, quick = evaluation_cases(quick=False), evaluation_cases(quick=True)
     for cases, seeds in ((full, [0, 1, 2]), (quick, [0])):
-        hw = [c for c in cases if c.get("conditions") == "hardware"]
+        hw = [c for c in cases if c.get("conditions") == "hardware" and c["scenario"] != "random"]
         assert {(c["scenario"], c["baseline"]) for c in hw} == {
             ("plane60", "pid_local"),
             ("plane80", "adaptive"),

@@ -937,7 +937,7 @@ def evaluation_cases(quick: bool = False) -> list[dict]:
     """The thesis's runs with the baseline it used (ideal profile), the same without the
     pre-load a real robot cannot have (``*_nopreload``, ideal otherwise), the same on the
     hardware profile (``"conditions": "hardware"``: the SurfaceTrackingHardware-v0 id; seeds
-    0-2, quick: 0), plus the random surfaces for both laws (full set only)."""
+    0-2, quick: 0), plus the random surfaces for both laws, on both profiles (full set only)."""
     out = []
     for scenario, baseline in THESIS_CASES:
         out.append(
@@ -983,6 +983,20 @@ def evaluation_cases(quick: bool = False) -> list[dict]:
                     "reset_options": {"scenario": "random"},
                     "seeds": list(range(20)),
                     "paper": THESIS["random"],
+                }
+            )
+        # the random surfaces on the hardware profile: beyond the thesis (E1 was a plane);
+        # pid_local's local normal estimate does not survive friction on a curved surface
+        for baseline in ("pid_local", "adaptive"):
+            out.append(
+                {
+                    "scenario": "random",
+                    "baseline": baseline,
+                    "conditions": "hardware",
+                    "env_kwargs": {},
+                    "reset_options": {"scenario": "random"},
+                    "seeds": [0, 1, 2],
+                    "paper": {"qualitative": "not in the thesis (E1 ran on a plane)"},
                 }
             )
     return out
