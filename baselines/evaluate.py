@@ -170,16 +170,21 @@ def run_episode(env_id: str, case: dict, seed: int):
         obs, _ = env.reset(seed=seed, options=case.get("reset_options") or None)
         policy = contactgym.make_baseline(env, case["baseline"], **case.get("gains", {}))
         policy.reset(seed=seed)
-        while True:
-            obs, _, terminated, truncated, info = env.step(policy(obs))
-            if terminated or truncated:
-                break
-        log = getattr(env.unwrapped, "episode_log", None)
-        log = {k: np.array(v) for k, v in log.items()} if log else {}
-        metrics, params = info.get("episode_metrics", {}), info.get("episode_params", {})
-        return metrics, params, log, time.perf_counter() - start
+        return (*_to_the_end(env, policy, obs), time.perf_counter() - start)
     finally:
         env.close()
+
+
+def _to_the_end(env, act, obs) -> tuple[dict, dict, dict]:
+    """Step ``env`` with ``act(obs)`` until the episode ends: (episode_metrics, episode_params,
+    the episode log as arrays)."""
+    while True:
+        obs, _, terminated, truncated, info = env.step(act(obs))
+        if terminated or truncated:
+            break
+    log = getattr(env.unwrapped, "episode_log", None)
+    log = {k: np.array(v) for k, v in log.items()} if log else {}
+    return info.get("episode_metrics", {}), info.get("episode_params", {}), log
 
 
 def jsonable(value):
@@ -632,14 +637,7 @@ def _agent_episode(env_id: str, case: dict, seed: int, act=None):
 
         elif act is None:
             act = _loaded(agent)[1]
-        while True:
-            obs, _, terminated, truncated, info = env.step(act(obs))
-            if terminated or truncated:
-                break
-        log = getattr(env.unwrapped, "episode_log", None)
-        log = {k: np.array(v) for k, v in log.items()} if log else {}
-        metrics, params = info.get("episode_metrics", {}), info.get("episode_params", {})
-        return metrics, params, log, time.perf_counter() - start
+        return (*_to_the_end(env, act, obs), time.perf_counter() - start)
     finally:
         env.close()
 

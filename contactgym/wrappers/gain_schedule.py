@@ -12,7 +12,7 @@ from gymnasium import spaces
 
 import contactgym
 
-from .validation import add_terms, decision_settings, unit_box_action
+from .validation import decision_settings, hold, unit_box_action
 
 
 class GainSchedule(gym.Wrapper, gym.utils.RecordConstructorArgs):
@@ -225,15 +225,10 @@ class GainSchedule(gym.Wrapper, gym.utils.RecordConstructorArgs):
                 for k, v in gains.items()
             }
         )
-        total, terms = 0.0, {}
-        for _ in range(self.decision_period):
-            env_action = self.policy(self._obs_env)
-            obs, reward, terminated, truncated, info = self.env.step(env_action)
-            self._obs_env = obs
-            total += float(reward)
-            add_terms(terms, info.get("reward_terms", {}))
-            if terminated or truncated:
-                break
+        obs, total, terms, terminated, truncated, info = hold(
+            self.env, self.policy, self._obs_env, self.decision_period
+        )
+        self._obs_env = obs
         change = float(np.abs(a - self._last_action).sum()) if self._decided else 0.0
         penalty = self.change_penalty * change
         terms["change_penalty"] = -penalty

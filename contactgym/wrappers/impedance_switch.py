@@ -14,7 +14,7 @@ from gymnasium import spaces
 
 import contactgym
 
-from .validation import add_terms, decision_settings, unit_box_action
+from .validation import decision_settings, hold, unit_box_action
 
 _IMPACT_ENVS = ("ImpactEnv", "ArmImpactEnv")
 
@@ -142,15 +142,13 @@ class ImpedanceSwitch(gym.Wrapper, gym.utils.RecordConstructorArgs):
         switched = M_d != self._impedance[0]
         self._switches += int(switched)
         self._impedance = (M_d, B_d)
-        total, terms = 0.0, {}
-        for _ in range(self.decision_period):
-            env_action = self.policy.act_impedance(self._obs_env, M_d, B_d)
-            obs, reward, terminated, truncated, info = self.env.step(env_action)
-            self._obs_env = obs
-            total += float(reward)
-            add_terms(terms, info.get("reward_terms", {}))
-            if terminated or truncated:
-                break
+        obs, total, terms, terminated, truncated, info = hold(
+            self.env,
+            lambda o: self.policy.act_impedance(o, M_d, B_d),
+            self._obs_env,
+            self.decision_period,
+        )
+        self._obs_env = obs
         penalty = self.change_penalty if switched else 0.0
         terms["change_penalty"] = -penalty
         total -= penalty

@@ -1,4 +1,5 @@
-"""Input checks shared by the wrappers (their actions are strict: no silent clipping)."""
+"""What the wrappers share: input checks (their actions are strict: no silent clipping) and the
+held decision."""
 
 from __future__ import annotations
 
@@ -46,3 +47,18 @@ def add_terms(total: dict, terms: dict) -> None:
     """Add one control step's reward terms into ``total`` (a term missing so far starts at 0)."""
     for k, v in terms.items():
         total[k] = total.get(k, 0.0) + float(v)
+
+
+def hold(env, act, obs, steps: int):
+    """One decision held for up to ``steps`` control steps of ``env``: ``act(obs)`` gives each
+    step's env action from the latest observation. Returns (the last observation, the summed
+    reward, the summed reward terms, terminated, truncated, the last step's info); it stops
+    early where the episode ends."""
+    total, terms = 0.0, {}
+    for _ in range(steps):
+        obs, reward, terminated, truncated, info = env.step(act(obs))
+        total += float(reward)
+        add_terms(terms, info.get("reward_terms", {}))
+        if terminated or truncated:
+            break
+    return obs, total, terms, terminated, truncated, info
