@@ -47,57 +47,51 @@ import numpy as np
 from baselines import evaluate, train
 from baselines.evaluate import jsonable
 
+
+def _args(env, algo, wrapper, compare, baseline=None, **options) -> list[str]:
+    """The ``baselines.train`` command line of an experiment: its env id, algorithm, wrapper
+    (and the baseline a gains wrapper drives), the analytic baselines it is compared with, and
+    the JSON options (``env_kwargs``, ``reset_options``, ``wrapper_kwargs``)."""
+    out = ["--env", env, "--wrapper", wrapper]
+    out += ["--baseline", baseline] if baseline else []
+    out += ["--algo", algo]
+    for name in ("env_kwargs", "reset_options", "wrapper_kwargs"):
+        if name in options:
+            out += ["--" + name.replace("_", "-"), json.dumps(options[name])]
+    return out + ["--compare", *compare]
+
+
+#: the pid_local gains of the ideal-regime experiment and their absolute ranges
+_SURFACE_RANGES = {"kp": [500.0, 4000.0], "kv": [10.0, 60.0], "ki": [2000.0, 30000.0]}
 EXPERIMENTS = {
     "impact_switching": {
-        "args": [
-            "--env",
+        "args": _args(
             "contactgym/Impact-v0",
-            "--wrapper",
-            "impedance",
-            "--algo",
             "dqn",
-            "--env-kwargs",
-            '{"duration": 0.05}',
-            "--reset-options",
-            '{"randomize": true}',
-            "--wrapper-kwargs",
-            '{"decision_period": 10}',
-            "--compare",
-            "fixed",
-            "mass_switching",
-        ],
+            "impedance",
+            ["fixed", "mass_switching"],
+            env_kwargs={"duration": 0.05},
+            reset_options={"randomize": True},
+            wrapper_kwargs={"decision_period": 10},
+        ),
         "timesteps": 100_000,
         "eval_episodes": 10,
         "metrics": ["peak_force_N", "settling_time_ms", "overshoot_pct", "contact_losses"],
         "budget_s": 600,
     },
     "surface_gains": {
-        "args": [
-            "--env",
+        "args": _args(
             "contactgym/SurfaceTracking-v0",
-            "--wrapper",
-            "gains",
-            "--baseline",
-            "pid_local",
-            "--algo",
             "ppo",
-            "--reset-options",
-            '{"scenario": "random"}',
-            "--wrapper-kwargs",
-            json.dumps(
-                {
-                    "gains": ["kp", "kv", "ki", "kF"],
-                    "ranges": {
-                        "kp": [500.0, 4000.0],
-                        "kv": [10.0, 60.0],
-                        "ki": [2000.0, 30000.0],
-                        "kF": [2.0, 50.0],
-                    },
-                }
-            ),
-            "--compare",
-            "pid_local",
-        ],
+            "gains",
+            ["pid_local"],
+            baseline="pid_local",
+            reset_options={"scenario": "random"},
+            wrapper_kwargs={
+                "gains": ["kp", "kv", "ki", "kF"],
+                "ranges": {**_SURFACE_RANGES, "kF": [2.0, 50.0]},
+            },
+        ),
         "timesteps": 90_000,
         "eval_episodes": 10,
         "metrics": [
@@ -111,98 +105,58 @@ EXPERIMENTS = {
     },
 }
 
-
 HARDWARE_EXPERIMENTS = {
     "hardware_impact_switching": {
-        "args": [
-            "--env",
+        "args": _args(
             "contactgym/ImpactHardware-v0",
-            "--wrapper",
-            "impedance",
-            "--algo",
             "dqn",
-            "--env-kwargs",
-            '{"duration": 0.05}',
-            "--reset-options",
-            '{"randomize": true}',
-            "--wrapper-kwargs",
-            '{"decision_period": 10, "change_penalty": 0.02}',
-            "--compare",
-            "fixed",
-            "mass_switching",
-            "mass_switching_readjust",
-        ],
+            "impedance",
+            ["fixed", "mass_switching", "mass_switching_readjust"],
+            env_kwargs={"duration": 0.05},
+            reset_options={"randomize": True},
+            wrapper_kwargs={"decision_period": 10, "change_penalty": 0.02},
+        ),
         "timesteps": 100_000,
         "eval_episodes": 10,
         "metrics": ["peak_force_N", "settling_time_ms", "contact_losses", "switches"],
         "budget_s": 900,
     },
     "hardware_surface_gains": {
-        "args": [
-            "--env",
+        "args": _args(
             "contactgym/SurfaceTrackingHardware-v0",
-            "--wrapper",
-            "gains",
-            "--baseline",
-            "pid_local",
-            "--algo",
             "ppo",
-            "--reset-options",
-            '{"scenario": "plane60", "randomize": true}',
-            "--wrapper-kwargs",
-            json.dumps(
-                {
-                    "gains": ["kp", "kv", "ki", "kF"],
-                    "relative": True,
-                    "ranges": {
-                        "kp": [0.5, 2.0],
-                        "kv": [0.5, 2.0],
-                        "ki": [0.5, 2.0],
-                        "kF": [0.25, 4.0],
-                    },
-                    "decision_period": 10,
-                }
-            ),
-            "--compare",
-            "pid_local",
-        ],
+            "gains",
+            ["pid_local"],
+            baseline="pid_local",
+            reset_options={"scenario": "plane60", "randomize": True},
+            wrapper_kwargs={
+                "gains": ["kp", "kv", "ki", "kF"],
+                "relative": True,
+                "ranges": {"kp": [0.5, 2.0], "kv": [0.5, 2.0], "ki": [0.5, 2.0], "kF": [0.25, 4.0]},
+                "decision_period": 10,
+            },
+        ),
         "timesteps": 60_000,
         "eval_episodes": 10,
-        "metrics": [
-            "pos_err_max_mm",
-            "force_err_rms_N",
-            "force_err_final_N",
-            "contact_losses",
-        ],
+        "metrics": ["pos_err_max_mm", "force_err_rms_N", "force_err_final_N", "contact_losses"],
         "budget_s": 900,
     },
     "hardware_cooperative_gains": {
-        "args": [
-            "--env",
+        "args": _args(
             "contactgym/CooperativeGraspHardware-v0",
-            "--wrapper",
-            "gains",
-            "--baseline",
-            "observer",
-            "--algo",
             "ppo",
-            "--env-kwargs",
-            '{"schedule": "circle", "time_scale": 0.2}',
-            "--reset-options",
-            '{"randomize": true}',
-            "--wrapper-kwargs",
-            json.dumps(
-                {
-                    "gains": ["force_filter_noise", "K_F"],
-                    "relative": True,
-                    "ranges": {"force_filter_noise": [0.25, 4.0], "K_F": [0.5, 2.0]},
-                    "decision_period": 10,
-                }
-            ),
-            "--compare",
-            "observer",
-            "numdiff",
-        ],
+            "gains",
+            ["observer", "numdiff"],
+            baseline="observer",
+            env_kwargs={"schedule": "circle", "time_scale": 0.2},
+            reset_options={"randomize": True},
+            wrapper_kwargs={
+                "gains": ["force_filter_noise", "K_F"],
+                "relative": True,
+                "ranges": {"force_filter_noise": [0.25, 4.0], "K_F": [0.5, 2.0]},
+                "decision_period": 10,
+            },
+        ),
         "timesteps": 30_000,
         "eval_episodes": 10,
         "metrics": ["force_err_rms_N", "force_err_max_N", "cart_err_rms_mm", "dropped"],
