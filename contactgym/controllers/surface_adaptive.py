@@ -191,17 +191,14 @@ class SurfaceAdaptive(SurfaceBaseline):
 
     def hardware_gains(self, ctx) -> dict:
         """The hardware additions the nominal conditions call for (class docstring)."""
-        conditions, out = ctx.conditions, {}
-        sigma = rated_force_noise(conditions)
-        if sigma > 0 or conditions.friction > 0:
+        conditions, out = ctx.conditions, super().hardware_gains(ctx)
+        if rated_force_noise(conditions) > 0 or conditions.friction > 0:
             if ctx.surface_kind == "plane":
                 out.update(Gamma_S0=0.05, beta=0.05)  # docs/papers.md TN5
             else:
                 out.update(Gamma_S0=0.5, beta=0.5, gamma=4.0)  # docs/papers.md TN6
         if conditions.friction > 0:
             out["slip_speed"] = 0.005
-        if sigma > 0:
-            out["min_force"] = max(self.default_gains["min_force"], 4.5 * sigma)
         if conditions.motor_dynamics:
             out.update(pull_max=0.1, damping_ff_filter=0.02)
         return out
@@ -209,9 +206,6 @@ class SurfaceAdaptive(SurfaceBaseline):
     def _reset(self, ctx):
         self._tune(ctx)
         g = self.gains
-        self.model = ctx.model
-        self.dt = ctx.dt
-        self.limit = ctx.torque_limit
         self.kind = ctx.surface_kind
         if self.kind not in ("plane", "circle"):
             raise ValueError(f"adaptive baseline supports plane and circle, got {self.kind!r}")

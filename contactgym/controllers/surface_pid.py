@@ -120,14 +120,22 @@ class SurfaceBaseline(Policy):
         self._explicit.update(gains)
 
     def hardware_gains(self, ctx) -> dict:
+        """What both surface laws add for a noisy sensor: the contact threshold ``min_force``
+        at 4.5 sqrt(sigma^2 + sigma_b^2), so that noise alone never reads as contact."""
+        sigma = rated_force_noise(ctx.conditions)
+        if sigma > 0:
+            return {"min_force": max(self.default_gains["min_force"], 4.5 * sigma)}
         return {}
 
     def _tune(self, ctx) -> None:
+        """Take the gains for the context's nominal conditions and what every law reads from the
+        context: the arm model, the control period and the torque limits."""
         tuned = self.hardware_gains(ctx) if ctx.conditions is not None else {}
         for name, default in self.default_gains.items():
             if name not in self._explicit:
                 value = tuned.get(name, default)
                 self.gains[name] = np.array(value, float) if np.ndim(value) else float(value)
+        self.model, self.dt, self.limit = ctx.model, ctx.dt, ctx.torque_limit
 
 
 class SurfacePIDLocal(SurfaceBaseline):
@@ -200,22 +208,16 @@ class SurfacePIDLocal(SurfaceBaseline):
 
     def hardware_gains(self, ctx) -> dict:
         """The hardware additions the nominal conditions call for (class docstring)."""
-        conditions, out = ctx.conditions, {}
+        conditions, out = ctx.conditions, super().hardware_gains(ctx)
         if conditions.motor_dynamics:
             out.update(kp=5000.0, kv=150.0, ki=20000.0, kF=10.0)  # docs/papers.md TN4
-        sigma = rated_force_noise(conditions)
-        if sigma > 0 or conditions.friction > 0:
+        if rated_force_noise(conditions) > 0 or conditions.friction > 0:
             out.update(normal_filter=0.1, orientation_filter=3.0)
-        if sigma > 0:
-            out["min_force"] = max(self.default_gains["min_force"], 4.5 * sigma)
         return out
 
     def _reset(self, ctx):
         self._tune(ctx)
         g = self.gains
-        self.model = ctx.model
-        self.dt = ctx.dt
-        self.limit = ctx.torque_limit
         self.progress = ctx.progress
         self.prior_normal = prior_normal(ctx)
         tau_f = g["normal_filter"]  # low-pass time constant (s) of the measured normal
