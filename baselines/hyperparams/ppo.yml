@@ -30,8 +30,9 @@ contactgym/SurfaceTracking-v0:
 
 # gain scheduling around pid_local's hardware gains on plane60 under the thesis's E1
 # conditions (reset options {"scenario": "plane60", "randomize": true} in baselines.rl_report;
-# rl_zoo3 takes the randomisation as --env-kwargs randomize:True): factors of the tuned gains,
-# each decision held 10 control periods (300 decisions per episode)
+# rl_zoo3, which has no reset options, takes the randomisation as --env-kwargs randomize:True
+# and trains on the default scenario, plane80): factors of the tuned gains, each decision held
+# 10 control periods (300 decisions per plane60 episode)
 contactgym/SurfaceTrackingHardware-v0:
   policy: MultiInputPolicy
   n_timesteps: 60000
