@@ -201,7 +201,7 @@ def plot_curves(name: str, runs: list[Path], out: Path) -> str | None:
     if not drawn:
         plt.close(fig)
         return None
-    ax.set_xlabel("environment steps")
+    ax.set_xlabel("agent steps (decisions of the wrapped env)")
     ax.set_ylabel("episode return (moving mean)")
     ax.set_title(name)
     ax.legend()
