@@ -428,12 +428,20 @@ class ContactEnv(gym.Env):
         ``ValueError``; a Box action outside its bounds is clipped (documented)."""
         bounds = self._action_bounds
         if bounds is not None and type(action) is np.ndarray and action.shape == bounds[2]:
-            # the usual input, checked on plain floats: a NaN fails the comparisons too
-            for v, lo, hi in zip(action.tolist(), bounds[3], bounds[4], strict=True):
-                if not lo <= v <= hi:
-                    break
+            # the usual input, checked on plain floats: where every entry has the same bounds
+            # (the torque boxes) the extremes and a finite sum (NaN or inf make it non-finite)
+            # are three C loops; else one comparison per entry (a NaN fails it too)
+            values, uniform = action.tolist(), bounds[5]
+            if uniform is not None:
+                lo, hi = uniform
+                if math.isfinite(sum(values)) and lo <= min(values) and max(values) <= hi:
+                    return action.astype(np.float64)
             else:
-                return action.astype(np.float64)
+                for v, lo, hi in zip(values, bounds[3], bounds[4], strict=True):
+                    if not lo <= v <= hi:
+                        break
+                else:
+                    return action.astype(np.float64)
         space = self.action_space
         try:
             a = np.asarray(action, dtype=np.float64)
@@ -451,7 +459,12 @@ class ContactEnv(gym.Env):
             if self._action_bounds is None:
                 low, high = space.low.astype(np.float64), space.high.astype(np.float64)
                 flat = space.shape if len(space.shape) == 1 else None  # fast path: 1-D only
-                self._action_bounds = (low, high, flat, low.tolist(), high.tolist())
+                lows, highs = low.tolist(), high.tolist()
+                uniform = None  # (low, high) where every entry has the same finite bounds
+                if flat and len(set(lows)) == 1 and len(set(highs)) == 1:
+                    if math.isfinite(lows[0]) and math.isfinite(highs[0]):
+                        uniform = (lows[0], highs[0])
+                self._action_bounds = (low, high, flat, lows, highs, uniform)
             low, high = self._action_bounds[:2]
             # documented behaviour: actions outside [low, high] are clipped (two ufuncs are
             # several times cheaper than np.clip on a 3-vector)
@@ -506,8 +519,16 @@ class ContactEnv(gym.Env):
             values = self._values
         else:
             values = [v for k, _ in self._field_layout for v in np.ravel(obs[k]).tolist()]
-        for v, (lo, hi) in zip(values, self._bound_pairs, strict=True):
-            if not lo <= v <= hi:
+        if len(values) != len(self._bound_pairs):
+            raise ValueError(f"observation has {len(values)} values, its fields {self._n_values}")
+        # every float within +-max_abs_observation: a finite sum (a NaN or inf makes it NaN or
+        # inf; n values below 1e6 cannot overflow) and the extremes (three C loops, not one
+        # Python loop); then the few entries whose field has tighter finite bounds
+        m = self.max_abs_observation
+        if not (math.isfinite(sum(values)) and -m <= min(values) and max(values) <= m):
+            return False
+        for i, lo, hi in self._tight_bounds:
+            if not lo <= values[i] <= hi:
                 return False
         return True
 
@@ -534,6 +555,11 @@ class ContactEnv(gym.Env):
         self._obs_slices = tuple(slices)
         self._field_layout = tuple((k, sl.stop) for k, sl in slices)
         self._bound_pairs = pairs
+        self._n_values = len(pairs)
+        #: (index, low, high) of the floats whose bounds are tighter than +-max_abs_observation
+        self._tight_bounds = tuple(
+            (i, lo, hi) for i, (lo, hi) in enumerate(pairs) if lo > -m or hi < m
+        )
 
     def _pack_fields(self, values: dict) -> dict:
         """The observation of ``_observe``'s values by field key (floats, sequences or arrays of
