@@ -234,24 +234,31 @@ class World:
 
     def step(self, n: int | None = None) -> None:
         """Advance ``n`` physics steps (default: one control period)."""
-        n = self.settings.steps_per_control if n is None else n
+        settings = self.settings
+        n = settings.steps_per_control if n is None else n
         cid = self.cid
-        pre_step = self._pre_step
-        step = pybullet.stepSimulation
-        if len(pre_step) == len(self._robots):  # only torque re-sends: the same calls, inlined
+        pre_step, robots = self._pre_step, self._robots
+        step = pybullet.stepSimulation  # the client id passed positionally (cheaper to parse)
+        if len(pre_step) == len(robots):  # only torque re-sends: the same calls, inlined
             send, mode = pybullet.setJointMotorControlArray, pybullet.TORQUE_CONTROL
-            commands = [r.torque_command() for r in self._robots]  # fixed within the period
-            for _ in range(n):
-                for body, joints, torques in commands:
+            if len(robots) == 1:  # one arm: no loop over the commands
+                body, joints, torques = robots[0].torque_command()  # fixed within the period
+                for _ in range(n):
                     send(body, joints, mode, forces=torques, physicsClientId=cid)
-                step(physicsClientId=cid)
+                    step(cid)
+            else:
+                commands = [r.torque_command() for r in robots]
+                for _ in range(n):
+                    for body, joints, torques in commands:
+                        send(body, joints, mode, forces=torques, physicsClientId=cid)
+                    step(cid)
         else:
             for _ in range(n):
                 for fn in pre_step:
                     fn()
-                step(physicsClientId=cid)
+                step(cid)
         self.physics_steps += n
-        self.time = self.physics_steps * self.settings.dt
+        self.time = self.physics_steps * settings.dt
 
     def save(self) -> tuple[int, float, int]:
         """An in-memory snapshot (restored bitwise with :meth:`restore`)."""
