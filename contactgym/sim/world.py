@@ -132,7 +132,7 @@ class World:
         self.client = Client(pybullet.GUI if gui else pybullet.DIRECT)
         #: the client id, for hot-path calls that bypass BulletClient's per-call wrapping
         self.cid = self.client._client
-        self._pre_step = []
+        self._pre_step = []  # (robot, its torque send) or (None, callback), in order
         self._robots = []  # robots whose torque send is one of the pre-step callbacks
         self.time = 0.0
         self.physics_steps = 0
@@ -188,13 +188,13 @@ class World:
         self.configure()
 
     def add_pre_step(self, fn) -> None:
-        self._pre_step.append(fn)
+        self._pre_step.append((None, fn))
 
     def add_robot(self, robot) -> None:
         """Register a robot's torque re-send (``robot.torque_command()`` -> (body, joints,
         torques)) as a pre-step callback, in order with the others."""
         self._robots.append(robot)
-        self._pre_step.append(robot._send_torques)
+        self._pre_step.append((robot, robot._send_torques))
 
     def load_urdf(self, path: str, base_xyz=(0, 0, 0), base_yaw: float = 0.0) -> int:
         quat = self.client.getQuaternionFromEuler([0.0, 0.0, base_yaw])
@@ -253,9 +253,21 @@ class World:
                         send(body, joints, mode, forces=torques, physicsClientId=cid)
                     step(cid)
         else:
+            # other callbacks too (a sensor's per-physics-step sum), in their order; a robot's
+            # send inlined, reading its torques at the call as Robot._send_torques does
+            send, mode = pybullet.setJointMotorControlArray, pybullet.TORQUE_CONTROL
             for _ in range(n):
-                for fn in pre_step:
-                    fn()
+                for robot, fn in pre_step:
+                    if robot is None:
+                        fn()
+                    else:
+                        send(
+                            robot.body,
+                            robot.joint_ids,
+                            mode,
+                            forces=robot._torque,
+                            physicsClientId=cid,
+                        )
                 step(cid)
         self.physics_steps += n
         self.time = self.physics_steps * settings.dt
