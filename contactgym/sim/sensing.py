@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -122,11 +121,12 @@ class PadForceWindow:
         self.sensors = [ContactSensor(world, body, link, other_body) for body, link in pads]
         self.other_body = other_body
         self.whole_scene_query = bool(whole_scene_query)
-        # bound once: the hot path calls pybullet directly (no BulletClient wrapping per call)
-        self._contact_points = functools.partial(
-            pybullet.getContactPoints, physicsClientId=world.cid
-        )
-        self._pad_args = [(body, other_body, link) for body, link in pads]  # A, B, link A
+        # the hot path calls pybullet directly (no BulletClient wrapping per call), with
+        # positional arguments (bodyA, bodyB, linkIndexA, linkIndexB, physicsClientId; -1 and -2
+        # are pybullet's "any" defaults): no keyword parsing per physics step
+        self._contact_points = pybullet.getContactPoints
+        self._pad_args = [(body, other_body, link, -2, world.cid) for body, link in pads]
+        self._scene_args = (-1, -1, -2, -2, world.cid)  # every contact of the scene
         self._pad_index = {tuple(pad): i for i, pad in enumerate(pads)}
         self.start()
 
@@ -143,7 +143,7 @@ class PadForceWindow:
             acc, pads, box, get = self._acc, self._pad_index, self.other_body, self._contact_points
             if self.whole_scene_query:
                 points = []
-                for c in get():
+                for c in get(*self._scene_args):
                     if c[2] == box and (c[1], c[3]) in pads:
                         points.append(c)
                     elif c[1] == box and (c[2], c[4]) in pads:
