@@ -20,6 +20,7 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from itertools import chain
+from operator import itemgetter
 from typing import Any
 
 import numpy as np
@@ -126,15 +127,16 @@ class EpisodeLog:
 
 
 def _column(rows: list, column: Column, n: int) -> np.ndarray:
-    """One column of the rows as an (n, *shape) array (``np.fromiter`` over the values: several
-    times faster than ``np.array`` of a list of tuples, and the same array)."""
+    """One column of the rows as an (n, *shape) array (``np.fromiter`` over the values, taken
+    from the rows by ``itemgetter`` in C: several times faster than ``np.array`` of a list of
+    tuples, and the same array)."""
     name, shape = column.name, column.shape
     size = math.prod(shape)
     try:
         if size == 1 and not shape:
-            flat = np.fromiter((r[name] for r in rows), dtype=column.dtype, count=n)
+            flat = np.fromiter(map(itemgetter(name), rows), dtype=column.dtype, count=n)
         else:
-            values = chain.from_iterable(r[name] for r in rows)
+            values = chain.from_iterable(map(itemgetter(name), rows))
             flat = np.fromiter(values, dtype=column.dtype, count=n * size)
     except (TypeError, ValueError):  # rows whose entries are not plain numbers of that size
         flat = np.array([r[name] for r in rows], dtype=column.dtype)
