@@ -32,6 +32,18 @@ class ContactReading:
         return self.n_points > 0 and self.normal_force > 0.0
 
 
+def _no_contact() -> ContactReading:
+    """The reading of no contact: zeros, its arrays read-only (one instance, shared by every
+    read without contact points: a reading is a value, never updated in place)."""
+    zeros = [np.zeros(3) for _ in range(3)]
+    for z in zeros:
+        z.flags.writeable = False
+    return ContactReading(zeros[0], 0.0, zeros[1], zeros[2], 0, 0.0)
+
+
+NO_CONTACT = _no_contact()
+
+
 class ContactSensor:
     """Sum over ``getContactPoints(robot link, body)`` of normal and friction forces.
 
@@ -52,7 +64,7 @@ class ContactSensor:
     def read(self) -> ContactReading:
         points = pybullet.getContactPoints(**self._query)
         if not points:
-            return ContactReading(np.zeros(3), 0.0, np.zeros(3), np.zeros(3), 0, 0.0)
+            return NO_CONTACT
         if len(points) == 1:  # the usual case (a ball tip): plain floats, no accumulation
             c = points[0]
             fn, n, f1, d1, f2, d2 = c[9], c[7], c[10], c[11], c[12], c[13]
