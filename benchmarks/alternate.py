@@ -80,6 +80,8 @@ def main(argv=None) -> None:
     parser.add_argument("extra", nargs="*", help="arguments for benchmarks.throughput")
     args = parser.parse_args(argv)
     extra = args.extra or ["--steps", "4000", "--repeat", "7"]
+    # absolute: each run's process works in its own tree, where a relative path would not exist
+    args.out = args.out.resolve()
     args.out.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory() as tmp:
         old_tree = Path(tmp) / "old"
