@@ -132,7 +132,7 @@ class World:
         self.client = Client(pybullet.GUI if gui else pybullet.DIRECT)
         #: the client id, for hot-path calls that bypass BulletClient's per-call wrapping
         self.cid = self.client._client
-        self._pre_step = []
+        self._pre_step = []  # (robot, its torque send) or (None, callback), in order
         self._robots = []  # robots whose torque send is one of the pre-step callbacks
         self.time = 0.0
         self.physics_steps = 0
@@ -188,13 +188,13 @@ class World:
         self.configure()
 
     def add_pre_step(self, fn) -> None:
-        self._pre_step.append(fn)
+        self._pre_step.append((None, fn))
 
     def add_robot(self, robot) -> None:
         """Register a robot's torque re-send (``robot.torque_command()`` -> (body, joints,
         torques)) as a pre-step callback, in order with the others."""
         self._robots.append(robot)
-        self._pre_step.append(robot._send_torques)
+        self._pre_step.append((robot, robot._send_torques))
 
     def load_urdf(self, path: str, base_xyz=(0, 0, 0), base_yaw: float = 0.0) -> int:
         quat = self.client.getQuaternionFromEuler([0.0, 0.0, base_yaw])
@@ -234,24 +234,43 @@ class World:
 
     def step(self, n: int | None = None) -> None:
         """Advance ``n`` physics steps (default: one control period)."""
-        n = self.settings.steps_per_control if n is None else n
+        settings = self.settings
+        n = settings.steps_per_control if n is None else n
         cid = self.cid
-        pre_step = self._pre_step
-        step = pybullet.stepSimulation
-        if len(pre_step) == len(self._robots):  # only torque re-sends: the same calls, inlined
+        pre_step, robots = self._pre_step, self._robots
+        step = pybullet.stepSimulation  # the client id passed positionally (cheaper to parse)
+        if len(pre_step) == len(robots):  # only torque re-sends: the same calls, inlined
             send, mode = pybullet.setJointMotorControlArray, pybullet.TORQUE_CONTROL
-            commands = [r.torque_command() for r in self._robots]  # fixed within the period
-            for _ in range(n):
-                for body, joints, torques in commands:
+            if len(robots) == 1:  # one arm: no loop over the commands
+                body, joints, torques = robots[0].torque_command()  # fixed within the period
+                for _ in range(n):
                     send(body, joints, mode, forces=torques, physicsClientId=cid)
-                step(physicsClientId=cid)
+                    step(cid)
+            else:
+                commands = [r.torque_command() for r in robots]
+                for _ in range(n):
+                    for body, joints, torques in commands:
+                        send(body, joints, mode, forces=torques, physicsClientId=cid)
+                    step(cid)
         else:
+            # other callbacks too (a sensor's per-physics-step sum), in their order; a robot's
+            # send inlined, reading its torques at the call as Robot._send_torques does
+            send, mode = pybullet.setJointMotorControlArray, pybullet.TORQUE_CONTROL
             for _ in range(n):
-                for fn in pre_step:
-                    fn()
-                step(physicsClientId=cid)
+                for robot, fn in pre_step:
+                    if robot is None:
+                        fn()
+                    else:
+                        send(
+                            robot.body,
+                            robot.joint_ids,
+                            mode,
+                            forces=robot._torque,
+                            physicsClientId=cid,
+                        )
+                step(cid)
         self.physics_steps += n
-        self.time = self.physics_steps * self.settings.dt
+        self.time = self.physics_steps * settings.dt
 
     def save(self) -> tuple[int, float, int]:
         """An in-memory snapshot (restored bitwise with :meth:`restore`)."""
