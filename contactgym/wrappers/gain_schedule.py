@@ -208,23 +208,13 @@ class GainSchedule(gym.Wrapper, gym.utils.RecordConstructorArgs):
     def step(self, action):
         a = unit_box_action(action, self.action_space.shape)
         gains = self.gains_for(a)
-        if self.relative:  # the tuned gains times the chosen factors
-            gains = {
-                k: (self._tuned[k] * v).tolist()
-                if self._tuned[k].ndim
-                else float(self._tuned[k] * v)
-                for k, v in gains.items()
-            }
-        self.policy.set_gains(
-            **{
-                k: np.asarray(v, float)
-                if np.ndim(v)
-                else np.full_like(np.asarray(self.policy.gains[k], float), v)
-                if np.ndim(self.policy.gains[k])
-                else v
-                for k, v in gains.items()
-            }
-        )
+        if self.relative:  # the tuned gains times the chosen factors (arrays entry by entry)
+            gains = {k: (self._tuned[k] * v).tolist() for k, v in gains.items()}
+        values = {}  # what the baseline takes: a scalar choice fills an array gain
+        for k, v in gains.items():
+            current = self.policy.gains[k]
+            values[k] = np.full_like(np.asarray(current, float), v) if np.ndim(current) else v
+        self.policy.set_gains(**values)
         obs, total, terms, terminated, truncated, info = hold(
             self.env, self.policy, self._obs_env, self.decision_period
         )
