@@ -307,6 +307,103 @@ def profile(env_id: str, steps: int, baseline: bool, top: int = 25) -> None:
     pstats.Stats(prof).sort_stats("tottime").print_stats(top)
 
 
+#: the base's hooks :func:`breakdown` times, in the order ``ContactEnv.step`` calls them
+STEP_HOOKS = (
+    "_validate_action",
+    "_apply_action",
+    "_observe",
+    "_pack_fields",
+    "_contact_info",
+    "_sane",
+    "_after_step",
+    "_reward_terms",
+    "_task_done",
+    "_is_success",
+)
+
+
+def breakdown(env_id: str, steps: int, baseline: bool, repeat: int = 5) -> dict:
+    """Where an env's step time goes, us per control step: each base hook of ``STEP_HOOKS``,
+    the physics (``World.step``: the torque re-sends and ``stepSimulation``), the rest of
+    ``ContactEnv.step`` (``step body``: the info dict, the checks' glue), gymnasium's wrapper
+    stack (``gymnasium.make``'s wrappers: the wrapped step minus the unwrapped one), the action's
+    own computation (``policy``), and the raw stepping of the same physics (:func:`_raw`). Each
+    entry is its fastest of ``repeat`` rounds. The hooks are timed by wrapping them, in a round
+    of their own: the parts are each a little slower than in the untimed step, by in all
+    ``timers`` per step."""
+    env = gym.make(env_id)
+    u = env.unwrapped
+    env.reset(seed=0)
+    env.action_space.seed(0)
+    if baseline:
+        act = _BaselineAct(env, contactgym.list_baselines(env_id)[0])
+    else:
+        actions = [env.action_space.sample() for _ in range(256)]
+        counter = iter(range(10**12))
+        act = lambda obs: actions[next(counter) % 256]  # noqa: E731
+    if hasattr(act, "reset"):
+        act.reset()
+    recorded = _record(env, steps, act)
+    spent: dict = {}
+
+    def timed(name, fn):
+        def call(*args, **kwargs):
+            t0 = time.perf_counter()
+            out = fn(*args, **kwargs)
+            spent[name] = spent.get(name, 0.0) + time.perf_counter() - t0
+            return out
+
+        return call
+
+    world_step = type(u.world).step
+    best: dict = {}
+    policy = timed("policy", act)
+    if hasattr(act, "reset"):
+        policy.reset = act.reset
+
+    def run(target, action) -> float:
+        if hasattr(act, "reset"):
+            act.reset()
+        return _run(target, steps, action)
+
+    rounds = []
+    for _ in range(repeat):
+        wrapped = run(env, act)
+        unwrapped = run(u, act)
+        spent.clear()
+        for name in STEP_HOOKS:
+            setattr(u, name, timed(name, getattr(u, name)))
+        type(u.world).step = timed("physics", world_step)
+        try:
+            timed_total = run(u, policy)
+        finally:
+            type(u.world).step = world_step
+            for name in STEP_HOOKS:
+                delattr(u, name)
+        rounds.append(
+            {
+                "wrapped": wrapped,
+                "unwrapped": unwrapped,
+                "timed": timed_total,
+                "raw": _raw(env, recorded),
+                **spent,
+            }
+        )
+    fastest = {k: min(r[k] for r in rounds) / steps * 1e6 for k in rounds[0]}
+    order = ("policy", *STEP_HOOKS[:2], "physics", *STEP_HOOKS[2:])  # the order of a step
+    parts = {k: fastest[k] for k in order if k in fastest}
+    best = {
+        "total (gymnasium.make)": fastest["wrapped"],
+        "wrappers": fastest["wrapped"] - fastest["unwrapped"],
+        **parts,
+        "step body": fastest["timed"] - sum(parts.values()),
+        "timers (not in total)": fastest["timed"] - fastest["unwrapped"],
+        "raw physics": fastest["raw"],
+    }
+    env.close()
+    return best
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--env", nargs="+", default=None)
@@ -317,11 +414,24 @@ def main(argv=None) -> int:
     p.add_argument("--markdown", metavar="FILE", help="print the table of a JSON file and exit")
     p.add_argument("--before", metavar="FILE", help="with --markdown: earlier records to compare")
     p.add_argument("--profile", action="store_true", help="profile the step loop of --env")
-    p.add_argument("--baseline", action="store_true", help="with --profile: the baseline's loop")
+    p.add_argument(
+        "--breakdown", action="store_true", help="time each part of the step of --env (us/step)"
+    )
+    p.add_argument(
+        "--baseline", action="store_true", help="with --profile/--breakdown: the baseline's loop"
+    )
     args = p.parse_args(argv)
     if args.profile:
         for env_id in args.env or contactgym.env_ids():
             profile(env_id, args.steps, args.baseline)
+        return 0
+    if args.breakdown:
+        for env_id in args.env or contactgym.env_ids(hardware=False):
+            row = breakdown(env_id, args.steps, args.baseline)
+            loop = "baseline" if args.baseline else "random actions"
+            print(f"{env_id} ({loop}), us per control step, fastest of 5 rounds:")
+            for k, v in row.items():
+                print(f"  {k:24s} {v:8.2f}")
         return 0
     if args.markdown:
         with open(args.markdown) as f:

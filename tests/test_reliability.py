@@ -245,7 +245,7 @@ def test_an_implausible_contact_force_is_a_blow_up(env_id, low, high):
     bound = base.max_contact_force
     assert low < bound < high
     reading = base._contact_info
-    base._contact_info = lambda: (True, 2.0 * bound)  # the sensor reports a blow-up's force
+    base._contact_info = lambda: (True, 2.0 * bound, 0.0)  # the sensor reports a blow-up's force
     _, reward, terminated, _, info = env.step(np.zeros(env.action_space.shape, np.float32))
     assert terminated and info["unstable"] and reward == -100.0
     assert info["episode_metrics"]["implausible_force"] is True

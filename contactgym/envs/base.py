@@ -263,15 +263,11 @@ class ContactEnv(gym.Env):
         horizon). Default: the ``duration`` argument, where the env declares one."""
         return self.params.duration if "duration" in self.params else None
 
-    def _contact_info(self) -> tuple[bool, float]:
-        """(in_contact, normal force) of the main contact: ``self.contact_reading`` (set by
-        ``_observe``) where the env has one."""
+    def _contact_info(self) -> tuple[bool, float, float]:
+        """(in_contact, normal force, penetration) of the main contact: ``self.contact_reading``
+        (set by ``_observe``) where the env has one."""
         r = self.contact_reading
-        return (False, 0.0) if r is None else (r.in_contact, r.normal_force)
-
-    def _penetration(self) -> float:
-        r = self.contact_reading
-        return 0.0 if r is None else r.penetration
+        return (False, 0.0, 0.0) if r is None else (r.in_contact, r.normal_force, r.penetration)
 
     def _is_success(self) -> bool:
         return False
@@ -409,7 +405,7 @@ class ContactEnv(gym.Env):
         if not self._finite(obs):
             raise RuntimeError("the initial state is not finite; check the reset options")
         self._last_obs = obs
-        in_contact, force = self._contact_info()
+        in_contact, force, _ = self._contact_info()
         info = {
             "time": self.world.time,
             "in_contact": in_contact,
@@ -479,8 +475,8 @@ class ContactEnv(gym.Env):
         self.world.step()
         self._steps += 1
         obs = self._pack_fields(self._observe())
-        in_contact, force = self._contact_info()
-        unstable = (not self._sane(obs)) or self._penetration() > self.max_penetration
+        in_contact, force, depth = self._contact_info()
+        unstable = (not self._sane(obs)) or depth > self.max_penetration
         bound = self.max_contact_force
         if bound is not None and not unstable and force > bound:
             unstable = self._implausible = True

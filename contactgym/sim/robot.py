@@ -75,12 +75,12 @@ class Robot:
 
     def state(self) -> tuple[np.ndarray, np.ndarray]:
         """Joint positions and velocities, (n,) each."""
-        states = pybullet.getJointStates(self.body, self.joint_ids, physicsClientId=self.cid)
-        return np.array([s[0] for s in states]), np.array([s[1] for s in states])
+        states = pybullet.getJointStates(self.body, self.joint_ids, self.cid)  # id positional:
+        return np.array([s[0] for s in states]), np.array([s[1] for s in states])  # cheaper
 
     def state_lists(self) -> tuple[list, list]:
         """:meth:`state` as two lists of floats (for hot paths that compute on floats)."""
-        states = pybullet.getJointStates(self.body, self.joint_ids, physicsClientId=self.cid)
+        states = pybullet.getJointStates(self.body, self.joint_ids, self.cid)
         return [s[0] for s in states], [s[1] for s in states]
 
     def set_torques(self, tau) -> None:
