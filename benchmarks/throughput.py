@@ -45,6 +45,19 @@ def targets_met(record: dict) -> bool:
     return all(record[k] <= v for k, v in TARGETS.items())
 
 
+def cpu_model() -> str:
+    """The processor's model name (``/proc/cpuinfo``; ``platform.processor()`` elsewhere): the
+    overhead ratios move with it, so every record names it."""
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown processor"
+
+
 def _rss_mb() -> float:
     with open("/proc/self/statm") as f:
         return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2**20
@@ -444,7 +457,8 @@ def main(argv=None) -> int:
         return 0
     ids = args.env or contactgym.env_ids()
     machine = (
-        f"{platform.machine()} {os.cpu_count()} cores, {platform.python_version()}, "
+        f"{cpu_model()}, {platform.machine()} {os.cpu_count()} cores, "
+        f"{platform.python_version()}, "
         f"peak RSS {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss // 1024} MB"
     )
     records = []
