@@ -149,12 +149,12 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from operator import sub
 from typing import NamedTuple
 
 import numpy as np
 
 from ..models.arms import PAD_RADIUS, AnthropomorphicModel, spatial_a255_spec, spatial_a465_spec
-from ..models.small import norm3
 from ..models.trajectories import cooperative_force, quintic, quintic_segment
 from ..sim import (
     ForceNoise,
@@ -428,6 +428,7 @@ class CooperativeGraspEnv(ContactEnv):
         # pad contact point = tip centre + offset (the pads face each other along x)
         self.offsets = [np.array([PAD_RADIUS, 0, 0]), np.array([-PAD_RADIUS, 0, 0])]
         self._offsets6 = np.concatenate(self.offsets)
+        self._offsets_f = tuple(self._offsets6.tolist())  # the floats _pads adds
         self.limits = np.concatenate([m.torque_limit for m in self.models])
         self.action_space = torque_action_space(6)
         if p.velocity_observed:
@@ -507,7 +508,7 @@ class CooperativeGraspEnv(ContactEnv):
         w.add_pre_step(self.pad_forces.pre_step)
         # the pad sensors: white noise per sample and an offset per episode, both per axis
         self.force_sensor = ForceNoise(sigma=c.force_noise, bias_std=c.force_bias)
-        self.q0 = self._state()[0]
+        self.q0 = np.array(self._state()[0])
         self._dropped = False
         if c.force_noise > 0:  # unused, but it keeps v0's seeded noise sequence
             self.np_random.normal(0.0, c.force_noise, 6)
@@ -527,14 +528,17 @@ class CooperativeGraspEnv(ContactEnv):
             self.fixture = None
 
     def _state(self):
-        """Joint positions and velocities of both arms, (6,) each: one query per arm."""
+        """Joint positions and velocities of both arms, 6 floats each (lists): one query per
+        arm."""
         (q1, dq1), (q2, dq2) = (r.state_lists() for r in self.robots)
-        return np.array(q1 + q2), np.array(dq1 + dq2)
+        return q1 + q2, dq1 + dq2
 
     def _pads(self, q):
-        """Pad contact points (6,) of joint positions q (6,)."""
-        (m0, m1), q = self.models, q.tolist()
-        return np.concatenate((m0.fk(q[:3]), m1.fk(q[3:]))) + self._offsets6
+        """Pad contact points, fk(q_i) + offset_i (6 floats, a list), of the joint positions q
+        (6 floats): the models' closed-form kinematics on floats."""
+        (m0, m1), o = self.models, self._offsets_f
+        p = m0._kinematics(q[:3], jacobian=False) + m1._kinematics(q[3:], jacobian=False)
+        return [p[0] + o[0], p[1] + o[1], p[2] + o[2], p[3] + o[3], p[4] + o[4], p[5] + o[5]]
 
     def _observe(self):
         q, dq = self._state()
@@ -546,12 +550,14 @@ class CooperativeGraspEnv(ContactEnv):
             max(0.0, readings[0].normal_force),
             pads.penetration,
         )
-        self._lam_true = np.array([-f_xyz[0], f_xyz[3]])  # normal (x) components, compression +
+        self._lam_true = [-f_xyz[0], f_xyz[3]]  # normal (x) components, compression +
         f_noisy = self.force_sensor.apply(f_xyz, self._force_bias, self.np_random).tolist()
         t = self.world.time
         x_d, dx_d, ddx_d, f_d, constrained = self.schedule.floats(t)
+        f_d = float(f_d)
+        self._refs = (x_d, f_d, constrained)  # what _after_step and the reward read
         obs = {
-            "q": quantise(q.tolist(), self.conditions.encoder_resolution),
+            "q": quantise(q, self.conditions.encoder_resolution),
             "force": [-f_noisy[0], f_noisy[3]],
             "force_xyz": f_noisy,
             "x_ref": x_d,
@@ -568,7 +574,7 @@ class CooperativeGraspEnv(ContactEnv):
     def _check_drop(self, x, constrained):
         box = self._box = self.world.base_position(self.box)  # (x, y, z) of the box centre
         if constrained and self.fixture is None:
-            x1, y1, z1, x2, y2, z2 = x.tolist()  # distance (y, z) to the pads' midpoint
+            x1, y1, z1, x2, y2, z2 = x  # distance (y, z) to the pads' midpoint
             if math.hypot(box[1] - 0.5 * (y1 + y2), box[2] - 0.5 * (z1 + z2)) > DROP_DISTANCE:
                 return True
         floor = self.table_top if self.table_top is not None else Z_TOP - 0.2
@@ -577,7 +583,7 @@ class CooperativeGraspEnv(ContactEnv):
     def _after_step(self, obs):
         q = self._q_true
         self._x = x = self._pads(q)
-        constrained = bool(obs["constrained"][0] > 0.5)
+        constrained = self._refs[2]
         self._dropped = self._dropped or self._check_drop(x, constrained)
         self.log.append(
             t=self.world.time,
@@ -611,11 +617,14 @@ class CooperativeGraspEnv(ContactEnv):
         p = self.params
         if self._dropped:
             return {"drop": -p.drop_weight}
-        e = self._x - obs["x_ref"]  # the pad errors e_1, e_2
-        terms = {"position": -p.position_weight * (norm3(e[:3]) + norm3(e[3:]))}
-        if obs["constrained"][0] > 0.5:
-            df = (self._lam_true - obs["force_ref"]).tolist()
-            terms["force"] = -p.force_weight * (abs(df[0]) + abs(df[1]))
+        x_d, f_d, constrained = self._refs
+        a, b, c, d, e, f = map(sub, self._x, x_d)  # the pad errors e_1 = (a, b, c), e_2 = (d, e, f)
+        # ||e_1|| + ||e_2||, each the root of its sum of squares (the value of np.linalg.norm)
+        err = math.sqrt(a * a + b * b + c * c) + math.sqrt(d * d + e * e + f * f)
+        terms = {"position": -p.position_weight * err}
+        if constrained:
+            lam = self._lam_true
+            terms["force"] = -p.force_weight * (abs(lam[0] - f_d) + abs(lam[1] - f_d))
         return terms
 
     def _terminated(self):
