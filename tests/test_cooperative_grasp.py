@@ -348,7 +348,7 @@ def test_law_step_is_the_transcribed_equations(i, velocity):
                                    rtol=1e-9, atol=1e-9)  # fmt: skip
         np.testing.assert_allclose(law.q_hat, ref.q_hat, rtol=1e-12, atol=1e-12)
         np.testing.assert_allclose([law.w, law.dF], [ref.w, ref.dF], rtol=1e-12, atol=1e-15)
-    assert law.constrained and np.any(law.dq_o != 0.0)
+    assert law.constrained and np.any(np.asarray(law.dq_o) != 0.0)
 
 
 def test_gains_set_mid_episode_reach_the_laws():

@@ -66,10 +66,15 @@ def rank1_pinv(j, dj):
     dJ^+ = dj^T S - J^+ (dj j^T + j dj^T) S = (dj - 2 (dj j^T) J^+) S (docs/papers.md AN2,
     the rank-1 case of :func:`contactgym.models.projections.pseudo_inverse_dot`). Q = I - J^+ j
     (A1) is applied to vectors as Q u = u - J^+ (j u), never formed.
+
+    On plain floats: j and dj sequences of 3 floats; returns two lists of 3 floats.
     """
-    S = 1.0 / j.dot(j)
-    J_plus = j * S
-    return J_plus, (dj - J_plus * (2.0 * dj.dot(j))) * S
+    j0, j1, j2 = j
+    d0, d1, d2 = dj
+    S = 1.0 / (j0 * j0 + j1 * j1 + j2 * j2)  # (j j^T)^-1
+    J_plus = [j0 * S, j1 * S, j2 * S]
+    c = 2.0 * (d0 * j0 + d1 * j1 + d2 * j2)  # 2 dj j^T
+    return J_plus, [(d - jp * c) * S for d, jp in zip(dj, J_plus)]  # noqa: B905 (3 and 3)
 
 
 #: the tare window ends where a pad's reference comes within this of its face (m): the pads
@@ -129,7 +134,9 @@ class CooperativeArmLaw:
         gains: dict with Lambda, K_R (3,), k_d, K_F, xi, xi_bar, A, B, beta.
         velocity: "observer" or "numdiff"; filter_tc: low-pass time constant of "numdiff" (s).
 
-    3-vectors are float64 (3,) arrays; each model quantity is evaluated once per step.
+    The step computes on plain floats (3-vectors are lists of 3 floats: numpy's per-call cost
+    is several times the arithmetic on vectors this small; the products and sums are numpy's,
+    term by term, so the values are the same); each model quantity is evaluated once per step.
     """
 
     def __init__(
@@ -141,6 +148,7 @@ class CooperativeArmLaw:
         self.sign = float(sign)
         self.plane = float(plane)
         self.offset = np.asarray(pad_offset, float)
+        self._offset_x = float(self.offset[0])
         self.dt = float(dt)
         self.velocity = velocity
         self.filter_tc = float(filter_tc)
@@ -154,9 +162,9 @@ class CooperativeArmLaw:
         self.g = dict(gains)
         g, T = self.g, self.dt
         # the diagonal gains as their diagonals: Lambda = k I, K_R, and those of (23)-(24)
-        self.Lambda = np.full(3, float(g["Lambda"]))
+        self.Lambda = float(g["Lambda"])  # Lambda = k I, by its k
         self.k_d = float(g["k_d"])
-        self.K_R = np.broadcast_to(np.asarray(g["K_R"], float), (3,)).copy()
+        self.K_R = np.broadcast_to(np.asarray(g["K_R"], float), (3,)).tolist()
         self._L_kd = self.Lambda + self.k_d  # Lambda + k_d I (23)
         self._kd_L = self.k_d * self.Lambda  # k_d Lambda (24)
         self.K_F, self.xi, self.xi_bar = float(g["K_F"]), float(g["xi"]), float(g["xi_bar"])
@@ -167,10 +175,10 @@ class CooperativeArmLaw:
 
     def reset(self, q0):
         """Initial q^ = q(0), v = 0 (docs/papers.md AN3); free motion, w = dF = 0."""
-        self.q_hat = np.array(q0, float)  # q^ (23)
-        self.v = np.zeros(3)  # v (24)
-        self.z = np.zeros(3)  # z = q - q^ (6)
-        self.dq_o = np.zeros(3)  # q'_o (15)
+        self.q_hat = np.asarray(q0, float).tolist()  # q^ (23)
+        self.v = [0.0] * 3  # v (24)
+        self.z = [0.0] * 3  # z = q - q^ (6)
+        self.dq_o = [0.0] * 3  # q'_o (15)
         self.w = 0.0  # force filter state (12)
         self.dF = 0.0  # force integral (11)
         self.constrained = False
@@ -180,35 +188,36 @@ class CooperativeArmLaw:
 
     def references(self, x_d, dx_d, ddx_d):
         """q_d = IK(x_d), q'_d = J^-1 x'_d, q''_d = J^-1 (x''_d - J' q'_d) (docs/papers.md AN1),
-        (3,) arrays; a pure function of the pad reference, so the last result is reused while
-        the reference holds still (the hold and press phases)."""
-        x_d, dx_d, ddx_d = (np.asarray(v, float) for v in (x_d, dx_d, ddx_d))
-        key = (x_d.tolist(), dx_d.tolist(), ddx_d.tolist())
+        lists of 3 floats; a pure function of the pad reference, so the last result is reused
+        while the reference holds still (the hold and press phases)."""
+        key = tuple(np.asarray(v, float).tolist() for v in (x_d, dx_d, ddx_d))
         if key != self._ref_key:
             arm = self.arm
+            x_d, dx_d, ddx_d = (np.array(v) for v in key)
             q_d = arm.ik(x_d - self.offset)
             J = arm.jacobian(q_d)
             dq_d = solve3(J, dx_d)
             # J' q'_d summed row by row (the float order of the references of v0)
             ddq_d = solve3(J, ddx_d - (arm.jacobian_dot(q_d, dq_d) * dq_d).sum(axis=1))
-            self._ref_key, self._ref = key, (q_d, dq_d, ddq_d)
+            self._ref_key, self._ref = key, (q_d.tolist(), dq_d.tolist(), ddq_d.tolist())
         return self._ref
 
     def _estimate(self, q):
         """(q^, q^', q'_o, z) for the measured q: the observer (6), (23), (15) with A2, or, for
         "numdiff", q^ = q, z = 0 and q'_o = q^' = the low-passed backward difference."""
         if self.velocity == "observer":
-            z = q - self.q_hat  # (6)
-            dq_hat = self.v + self._L_kd * z  # (23)
-            return self.q_hat, dq_hat, dq_hat - self.Lambda * z, z  # (15)
+            L, L_kd = self.Lambda, self._L_kd
+            z = [a - b for a, b in zip(q, self.q_hat)]  # (6)  # noqa: B905 (3 and 3)
+            dq_hat = [v + L_kd * e for v, e in zip(self.v, z)]  # (23)  # noqa: B905
+            return self.q_hat, dq_hat, [d - L * e for d, e in zip(dq_hat, z)], z  # (15)  # noqa: B905
         dq = self._numdiff.update(q)
-        self.q_hat = q.copy()
-        return q, dq, dq, np.zeros(3)
+        self.q_hat = list(q)
+        return q, dq, dq, [0.0] * 3
 
     def torque(self, q, lam, x_d, dx_d, ddx_d, lam_d, constrained):
         """Joint torques (3,) of (21) for the joint positions ``q`` (3,) and the normal force
         ``lam``; advances the observer (23)-(24), the filter (12) and the integral (11)."""
-        q = np.asarray(q, float)
+        q = np.asarray(q, float).tolist()
         T, Lam = self.dt, self.Lambda
         if constrained and not self.constrained:
             self.w, self.dF = 0.0, 0.0  # contact onset: w = 0, dF = 0 (docs/papers.md AN3)
@@ -216,40 +225,49 @@ class CooperativeArmLaw:
         q_d, dq_d, ddq_d = self.references(x_d, dx_d, ddx_d)
         q_hat, dq_hat, dq_o, z = self._estimate(q)
         # the motion terms of (9) and (18), on which Q acts
-        m = dq_d - Lam * (q_hat - q_d)
-        dm = ddq_d - Lam * (dq_hat - dq_d)
+        m = [a - Lam * (b - c) for a, b, c in zip(dq_d, q_hat, q_d)]  # noqa: B905 (all 3)
+        dm = [a - Lam * (b - c) for a, b, c in zip(ddq_d, dq_hat, dq_d)]  # noqa: B905
         if constrained:
-            B = self.B
-            x, J = self.arm.fk_jacobian(q)
-            j = self.sign * J[0]  # J_phi of phi = sign (x - b) (docs/papers.md A6)
-            dj = self.sign * self.arm.jacobian_dot(q, dq_o)[0]  # J_phi' along q'_o (AN1)
+            B, sign = self.B, self.sign
+            x, J = self.arm._kinematics(q)  # the tip and the Jacobian's rows, floats
+            j = [sign * v for v in J[0]]  # J_phi of phi = sign (x - b) (docs/papers.md A6)
+            # J_phi' along q'_o (AN1)
+            dj = [sign * v for v in self.arm.jacobian_dot(q, dq_o)[0].tolist()]
             J_plus, dJ_plus = rank1_pinv(j, dj)
-            dp = self.sign * (float(x[0]) + float(self.offset[0]) - self.plane)  # (7), p_d = 0
+            dp = sign * (x[0] + self._offset_x - self.plane)  # (7), p_d = 0
             dlam = lam - lam_d  # (8); lam as the policy tared and low-passed it (module doc)
             phi_f = B * self.w  # (13)
             zeta = -self.A * phi_f + B * dlam  # (14)
             f = -self.beta * dp + self.xi_bar * phi_f + self.xi * self.dF  # force term of (9)
             # (9): Q m + J^+ f = m + J^+ (f - j m)
-            f_t = f - j.dot(m)
-            dq_r = m + J_plus * f_t
+            f_t = f - (j[0] * m[0] + j[1] * m[1] + j[2] * m[2])
+            dq_r = [a + b * f_t for a, b in zip(m, J_plus)]  # noqa: B905 (3 and 3)
             # (18) with p''_d - beta (p' - p'_d) = 0 (p' = 0 by (4)) and Q' = -(J^+' j + J^+ j'):
             # Q dm + J^+ (xi_bar zeta + xi dlam) + Q' m + J^+' f
             #   = dm + J^+ (xi_bar zeta + xi dlam - j dm - j' m) + J^+' (f - j m)
-            ddq_r = (
-                dm
-                + J_plus * (self.xi_bar * zeta + self.xi * dlam - j.dot(dm) - dj.dot(m))
-                + dJ_plus * f_t
+            c = (
+                self.xi_bar * zeta
+                + self.xi * dlam
+                - (j[0] * dm[0] + j[1] * dm[1] + j[2] * dm[2])
+                - (dj[0] * m[0] + dj[1] * m[1] + dj[2] * m[2])
             )
-            tau_f = j * (lam_d + zeta / B - self.K_F * self.dF)  # J_phi^T (...) of (21)
+            ddq_r = [a + b * c + d * f_t for a, b, d in zip(dm, J_plus, dJ_plus)]  # noqa: B905
+            lam_f = lam_d + zeta / B - self.K_F * self.dF
+            tau_f = [v * lam_f for v in j]  # J_phi^T (...) of (21)
             self.w = self._eA * self.w + (1.0 - self._eA) / self.A * dlam  # (12), exact
             self.dF = self.dF + T * dlam  # (11), rectangle rule
         else:  # free motion: Q = I, J_phi = 0 (docs/papers.md AN3)
-            dq_r, ddq_r, tau_f = m, dm, 0.0
+            dq_r, ddq_r, tau_f = m, dm, (0.0, 0.0, 0.0)
         # (21): H q''_r + C(q, q'_r) q'_r + D q'_r + g by recursive Newton-Euler
-        tau = self.arm.inverse_dynamics(q, dq_r, ddq_r) - self.K_R * (dq_o - dq_r) - tau_f
+        h = self.arm.inverse_dynamics(q, dq_r, ddq_r).tolist()
+        tau = [
+            a - k * (b - c) - d
+            for a, k, b, c, d in zip(h, self.K_R, dq_o, dq_r, tau_f)  # noqa: B905 (all 3)
+        ]
         if self.velocity == "observer":  # (23)-(24), forward Euler
-            self.q_hat = q_hat + T * dq_hat
-            self.v = self.v + T * (ddq_r + self._kd_L * z)
+            kd_L = self._kd_L
+            self.q_hat = [a + T * b for a, b in zip(q_hat, dq_hat)]  # noqa: B905 (3 and 3)
+            self.v = [a + T * (b + kd_L * e) for a, b, e in zip(self.v, ddq_r, z)]  # noqa: B905
         self.z, self.dq_o = z, dq_o
         return tau
 
@@ -347,6 +365,7 @@ class CooperativeObserverPolicy(Policy):
         self.limits = np.concatenate(
             [np.asarray(a.model.torque_limit, float) for a in context.arms]
         )
+        self._limits = self.limits.tolist()  # what torque_to_action divides the floats by
         self.shared = context.shared_sensor
         self._diag = context.diagnostics
         # the sensor's additions, from the nominal conditions (module docstring)
@@ -405,13 +424,11 @@ class CooperativeObserverPolicy(Policy):
             tau.append(
                 law.torque(q[s], lam_i, x_ref[s], dx_ref[s], ddx_ref[s], f_ref[i], constrained)
             )
+        (law1, law2), (tau1, tau2) = self.laws, tau
         if self._diag is not None:  # write-only diagnostics for the env's log (Fig. 5)
             observer = self.velocity == "observer"
-            self._diag(
-                z=np.concatenate([law.z for law in self.laws]) if observer else None,
-                dq_o=np.concatenate([law.dq_o for law in self.laws]),
-            )
-        return torque_to_action(np.concatenate(tau), self.limits)
+            self._diag(z=law1.z + law2.z if observer else None, dq_o=law1.dq_o + law2.dq_o)
+        return torque_to_action(tau1 + tau2, self._limits)  # the lists of both arms, joined
 
 
 class CooperativeNumdiffPolicy(CooperativeObserverPolicy):
