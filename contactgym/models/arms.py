@@ -405,6 +405,8 @@ class PlanarA465Model(ArmModel):
     def __init__(self, motors: bool = False, base_xyz=(0, 0, 0)):
         super().__init__(planar_a465_spec(), task="planar", base_xyz=base_xyz)
         self.a = np.asarray(A465_PLANAR["a"], float)
+        self._a = tuple(self.a.tolist())  # the floats of the closed forms
+        self._bxy = tuple(self.base_xyz.tolist()[:2])
         self.motors = motors
         self.p = self.parameters(motors)
         self.D = np.diag(self.p[8:11])
@@ -442,20 +444,23 @@ class PlanarA465Model(ArmModel):
 
     # The closed forms below run on plain floats with the math module (bitwise equal to numpy's
     # cos/sin on this project's machine, several times cheaper on scalars).
-    def fk(self, q):
-        """[B.4-B.5] (x, y, phi)."""
-        a1, a2, a3 = self.a.tolist()
+    def _pose(self, q) -> tuple:
+        """[B.4-B.5] (x, y, phi) as a tuple of floats (the closed form :meth:`fk` returns as an
+        array)."""
+        a1, a2, a3 = self._a
         q1, q2, q3 = floats3(q)
         q12 = q1 + q2
         q123 = q12 + q3
-        bx, by, _ = self.base_xyz.tolist()
-        return np.array(
-            [
-                bx + a1 * math.cos(q1) + a2 * math.cos(q12) + a3 * math.cos(q123),
-                by + a1 * math.sin(q1) + a2 * math.sin(q12) + a3 * math.sin(q123),
-                q123,
-            ]
+        bx, by = self._bxy
+        return (
+            bx + a1 * math.cos(q1) + a2 * math.cos(q12) + a3 * math.cos(q123),
+            by + a1 * math.sin(q1) + a2 * math.sin(q12) + a3 * math.sin(q123),
+            q123,
         )
+
+    def fk(self, q):
+        """[B.4-B.5] (x, y, phi), (3,)."""
+        return np.array(self._pose(q))
 
     def tip_position(self, q):
         x = self.fk(q)
