@@ -59,6 +59,11 @@ class ContactRecovery:
         return self.law.torque(q, dq, np.array([target[0], target[1], self.phi]))
 
 
+def _within(t: float, limit: float) -> bool:
+    """|t| <= limit (a NaN is not)."""
+    return abs(t) <= limit
+
+
 def safe_ik(model, x, fallback):
     """IK of (x, y, phi), or ``fallback`` (the last q_d) when the pose is out of reach."""
     try:
@@ -136,6 +141,7 @@ class SurfaceBaseline(Policy):
                 value = tuned.get(name, default)
                 self.gains[name] = np.array(value, float) if np.ndim(value) else float(value)
         self.model, self.dt, self.limit = ctx.model, ctx.dt, ctx.torque_limit
+        self._limit = np.asarray(self.limit, float).tolist()  # the floats the step compares
 
 
 class SurfacePIDLocal(SurfaceBaseline):
@@ -278,12 +284,13 @@ class SurfacePIDLocal(SurfaceBaseline):
         dq_d = solve3(m.jacobian(q_d), vd)  # q_d' = J(q_d)^-1 x_d'
         e, de = q - q_d, dq - dq_d  # dq~ (3.7) and its rate
         v = g["kp"] * e + g["kv"] * de + g["ki"] * self.int_q
-        tau = -tangent_part(J_phi, v) - J_phi * (lam_d - g["kF"] * self.dF)  # (3.6)
-        if np.all(np.abs(tau) <= self.limit):  # anti-windup: integrate while unsaturated
+        tau = (-tangent_part(J_phi, v) - J_phi * (lam_d - g["kF"] * self.dF)).tolist()  # (3.6)
+        limit = self._limit
+        if all(map(_within, tau, limit)):  # anti-windup: integrate while unsaturated
             self.int_q = self.int_q + self.dt * e
             self.dF += self.dt * (lam - lam_d)  # (3.8)-(3.9)
         self.recovery.remember(x[:2], normal, xd[2])
-        return torque_to_action(tau, self.limit)
+        return torque_to_action(tau, limit)
 
 
 def make_pid_local(env, **gains):
