@@ -149,7 +149,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from operator import sub
+from operator import mul, sub
 from typing import NamedTuple
 
 import numpy as np
@@ -259,13 +259,15 @@ class GraspSchedule:
             return t / self.scale
         return 20.0 + max(0.0, t - PREROLL) / self.scale
 
-    def is_constrained(self, t) -> bool:
-        return self.kind == "circle" or 10.0 <= self._u(t) < 70.0
+    def is_constrained(self, t, u=None) -> bool:
+        """Between grasp and release (``u``: the paper time of t, where the caller has it)."""
+        return self.kind == "circle" or 10.0 <= (self._u(t) if u is None else u) < 70.0
 
-    def force(self, t) -> float:
+    def force(self, t, u=None) -> float:
+        """f_d at t (``u``: the paper time of t, where the caller has it)."""
         if self.kind == "circle" and t < PREROLL:
             return 15.0 * t / PREROLL
-        return cooperative_force(self._u(t))[0]
+        return cooperative_force(self._u(t) if u is None else u)[0]
 
     def _circle(self, u, t0):
         """(y, z) of the circle and their derivatives, plain floats (6,)."""
@@ -303,7 +305,7 @@ class GraspSchedule:
         sc, sc2 = self.scale, self.scale**2
         dx = [v / sc for v in dx1 + dx2]
         ddx = [v / sc2 for v in ddx1 + ddx2]
-        return x1 + x2, dx, ddx, self.force(t), self.is_constrained(t)
+        return x1 + x2, dx, ddx, self.force(t, u), self.is_constrained(t, u)
 
     def __call__(self, t):
         x, dx, ddx, f, constrained = self.floats(t)
@@ -350,6 +352,9 @@ class PadContact(NamedTuple):
     normal_force: float
     penetration: float
 
+
+#: the observer error logged for a controller without an observer
+_NO_Z = (math.nan,) * 6
 
 #: the controller's diagnostics, one row per call (``_record_diagnostics``)
 DIAGNOSTIC_COLUMNS = (
@@ -430,6 +435,7 @@ class CooperativeGraspEnv(ContactEnv):
         self._offsets6 = np.concatenate(self.offsets)
         self._offsets_f = tuple(self._offsets6.tolist())  # the floats _pads adds
         self.limits = np.concatenate([m.torque_limit for m in self.models])
+        self._limits = self.limits.tolist()
         self.action_space = torque_action_space(6)
         if p.velocity_observed:
             self.observation_fields = (*self.observation_fields, self.velocity_field)
@@ -518,11 +524,9 @@ class CooperativeGraspEnv(ContactEnv):
 
     # ------------------------------------------------------------------ step
     def _apply_action(self, a):
-        tau = a * self.limits
-        torques = tau.tolist()
-        self.robots[0].set_torques(torques[:3])
-        self.robots[1].set_torques(torques[3:])
-        self._tau = tau
+        self._tau = tau = list(map(mul, a.tolist(), self._limits))  # a * limits, floats
+        self.robots[0].set_torques(tau[:3])
+        self.robots[1].set_torques(tau[3:])
         if self.fixture is not None and self._steps + 1 >= self._lift_step:
             self.world.remove_constraint(self.fixture)  # the box is free from this step on
             self.fixture = None
@@ -546,7 +550,7 @@ class CooperativeGraspEnv(ContactEnv):
         pads = self.pad_forces.read()  # the mean over the period (after a reset: the current)
         f_xyz, readings = pads.force, pads.readings
         self.contact_reading = PadContact(
-            any(r.in_contact for r in readings),
+            readings[0].in_contact or readings[1].in_contact,
             max(0.0, readings[0].normal_force),
             pads.penetration,
         )
@@ -608,8 +612,8 @@ class CooperativeGraspEnv(ContactEnv):
             return
         self.diagnostics_log.append(
             t=self.world.time,
-            z=np.full(6, np.nan) if z is None else np.array(z, float),
-            dq_o=np.array(dq_o, float),
+            z=_NO_Z if z is None else list(z),  # copies
+            dq_o=list(dq_o),
             dq=self._dq_true,
         )
 
