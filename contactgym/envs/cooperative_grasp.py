@@ -149,12 +149,12 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from operator import mul, sub
 from typing import NamedTuple
 
 import numpy as np
 
 from ..models.arms import PAD_RADIUS, AnthropomorphicModel, spatial_a255_spec, spatial_a465_spec
-from ..models.small import norm3
 from ..models.trajectories import cooperative_force, quintic, quintic_segment
 from ..sim import (
     ForceNoise,
@@ -259,13 +259,15 @@ class GraspSchedule:
             return t / self.scale
         return 20.0 + max(0.0, t - PREROLL) / self.scale
 
-    def is_constrained(self, t) -> bool:
-        return self.kind == "circle" or 10.0 <= self._u(t) < 70.0
+    def is_constrained(self, t, u=None) -> bool:
+        """Between grasp and release (``u``: the paper time of t, where the caller has it)."""
+        return self.kind == "circle" or 10.0 <= (self._u(t) if u is None else u) < 70.0
 
-    def force(self, t) -> float:
+    def force(self, t, u=None) -> float:
+        """f_d at t (``u``: the paper time of t, where the caller has it)."""
         if self.kind == "circle" and t < PREROLL:
             return 15.0 * t / PREROLL
-        return cooperative_force(self._u(t))[0]
+        return cooperative_force(self._u(t) if u is None else u)[0]
 
     def _circle(self, u, t0):
         """(y, z) of the circle and their derivatives, plain floats (6,)."""
@@ -303,7 +305,7 @@ class GraspSchedule:
         sc, sc2 = self.scale, self.scale**2
         dx = [v / sc for v in dx1 + dx2]
         ddx = [v / sc2 for v in ddx1 + ddx2]
-        return x1 + x2, dx, ddx, self.force(t), self.is_constrained(t)
+        return x1 + x2, dx, ddx, self.force(t, u), self.is_constrained(t, u)
 
     def __call__(self, t):
         x, dx, ddx, f, constrained = self.floats(t)
@@ -350,6 +352,9 @@ class PadContact(NamedTuple):
     normal_force: float
     penetration: float
 
+
+#: the observer error logged for a controller without an observer
+_NO_Z = (math.nan,) * 6
 
 #: the controller's diagnostics, one row per call (``_record_diagnostics``)
 DIAGNOSTIC_COLUMNS = (
@@ -428,7 +433,9 @@ class CooperativeGraspEnv(ContactEnv):
         # pad contact point = tip centre + offset (the pads face each other along x)
         self.offsets = [np.array([PAD_RADIUS, 0, 0]), np.array([-PAD_RADIUS, 0, 0])]
         self._offsets6 = np.concatenate(self.offsets)
+        self._offsets_f = tuple(self._offsets6.tolist())  # the floats _pads adds
         self.limits = np.concatenate([m.torque_limit for m in self.models])
+        self._limits = self.limits.tolist()
         self.action_space = torque_action_space(6)
         if p.velocity_observed:
             self.observation_fields = (*self.observation_fields, self.velocity_field)
@@ -507,7 +514,7 @@ class CooperativeGraspEnv(ContactEnv):
         w.add_pre_step(self.pad_forces.pre_step)
         # the pad sensors: white noise per sample and an offset per episode, both per axis
         self.force_sensor = ForceNoise(sigma=c.force_noise, bias_std=c.force_bias)
-        self.q0 = self._state()[0]
+        self.q0 = np.array(self._state()[0])
         self._dropped = False
         if c.force_noise > 0:  # unused, but it keeps v0's seeded noise sequence
             self.np_random.normal(0.0, c.force_noise, 6)
@@ -517,24 +524,25 @@ class CooperativeGraspEnv(ContactEnv):
 
     # ------------------------------------------------------------------ step
     def _apply_action(self, a):
-        tau = a * self.limits
-        torques = tau.tolist()
-        self.robots[0].set_torques(torques[:3])
-        self.robots[1].set_torques(torques[3:])
-        self._tau = tau
+        self._tau = tau = list(map(mul, a.tolist(), self._limits))  # a * limits, floats
+        self.robots[0].set_torques(tau[:3])
+        self.robots[1].set_torques(tau[3:])
         if self.fixture is not None and self._steps + 1 >= self._lift_step:
             self.world.remove_constraint(self.fixture)  # the box is free from this step on
             self.fixture = None
 
     def _state(self):
-        """Joint positions and velocities of both arms, (6,) each: one query per arm."""
+        """Joint positions and velocities of both arms, 6 floats each (lists): one query per
+        arm."""
         (q1, dq1), (q2, dq2) = (r.state_lists() for r in self.robots)
-        return np.array(q1 + q2), np.array(dq1 + dq2)
+        return q1 + q2, dq1 + dq2
 
     def _pads(self, q):
-        """Pad contact points (6,) of joint positions q (6,)."""
-        (m0, m1), q = self.models, q.tolist()
-        return np.concatenate((m0.fk(q[:3]), m1.fk(q[3:]))) + self._offsets6
+        """Pad contact points, fk(q_i) + offset_i (6 floats, a list), of the joint positions q
+        (6 floats): the models' closed-form kinematics on floats."""
+        (m0, m1), o = self.models, self._offsets_f
+        p = m0._kinematics(q[:3], jacobian=False) + m1._kinematics(q[3:], jacobian=False)
+        return [p[0] + o[0], p[1] + o[1], p[2] + o[2], p[3] + o[3], p[4] + o[4], p[5] + o[5]]
 
     def _observe(self):
         q, dq = self._state()
@@ -542,16 +550,18 @@ class CooperativeGraspEnv(ContactEnv):
         pads = self.pad_forces.read()  # the mean over the period (after a reset: the current)
         f_xyz, readings = pads.force, pads.readings
         self.contact_reading = PadContact(
-            any(r.in_contact for r in readings),
+            readings[0].in_contact or readings[1].in_contact,
             max(0.0, readings[0].normal_force),
             pads.penetration,
         )
-        self._lam_true = np.array([-f_xyz[0], f_xyz[3]])  # normal (x) components, compression +
+        self._lam_true = [-f_xyz[0], f_xyz[3]]  # normal (x) components, compression +
         f_noisy = self.force_sensor.apply(f_xyz, self._force_bias, self.np_random).tolist()
         t = self.world.time
         x_d, dx_d, ddx_d, f_d, constrained = self.schedule.floats(t)
+        f_d = float(f_d)
+        self._refs = (x_d, f_d, constrained)  # what _after_step and the reward read
         obs = {
-            "q": quantise(q.tolist(), self.conditions.encoder_resolution),
+            "q": quantise(q, self.conditions.encoder_resolution),
             "force": [-f_noisy[0], f_noisy[3]],
             "force_xyz": f_noisy,
             "x_ref": x_d,
@@ -568,7 +578,7 @@ class CooperativeGraspEnv(ContactEnv):
     def _check_drop(self, x, constrained):
         box = self._box = self.world.base_position(self.box)  # (x, y, z) of the box centre
         if constrained and self.fixture is None:
-            x1, y1, z1, x2, y2, z2 = x.tolist()  # distance (y, z) to the pads' midpoint
+            x1, y1, z1, x2, y2, z2 = x  # distance (y, z) to the pads' midpoint
             if math.hypot(box[1] - 0.5 * (y1 + y2), box[2] - 0.5 * (z1 + z2)) > DROP_DISTANCE:
                 return True
         floor = self.table_top if self.table_top is not None else Z_TOP - 0.2
@@ -577,7 +587,7 @@ class CooperativeGraspEnv(ContactEnv):
     def _after_step(self, obs):
         q = self._q_true
         self._x = x = self._pads(q)
-        constrained = bool(obs["constrained"][0] > 0.5)
+        constrained = self._refs[2]
         self._dropped = self._dropped or self._check_drop(x, constrained)
         self.log.append(
             t=self.world.time,
@@ -602,8 +612,8 @@ class CooperativeGraspEnv(ContactEnv):
             return
         self.diagnostics_log.append(
             t=self.world.time,
-            z=np.full(6, np.nan) if z is None else np.array(z, float),
-            dq_o=np.array(dq_o, float),
+            z=_NO_Z if z is None else list(z),  # copies
+            dq_o=list(dq_o),
             dq=self._dq_true,
         )
 
@@ -611,11 +621,14 @@ class CooperativeGraspEnv(ContactEnv):
         p = self.params
         if self._dropped:
             return {"drop": -p.drop_weight}
-        e = self._x - obs["x_ref"]  # the pad errors e_1, e_2
-        terms = {"position": -p.position_weight * (norm3(e[:3]) + norm3(e[3:]))}
-        if obs["constrained"][0] > 0.5:
-            df = (self._lam_true - obs["force_ref"]).tolist()
-            terms["force"] = -p.force_weight * (abs(df[0]) + abs(df[1]))
+        x_d, f_d, constrained = self._refs
+        a, b, c, d, e, f = map(sub, self._x, x_d)  # the pad errors e_1 = (a, b, c), e_2 = (d, e, f)
+        # ||e_1|| + ||e_2||, each the root of its sum of squares (the value of np.linalg.norm)
+        err = math.sqrt(a * a + b * b + c * c) + math.sqrt(d * d + e * e + f * f)
+        terms = {"position": -p.position_weight * err}
+        if constrained:
+            lam = self._lam_true
+            terms["force"] = -p.force_weight * (abs(lam[0] - f_d) + abs(lam[1] - f_d))
         return terms
 
     def _terminated(self):
