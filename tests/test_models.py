@@ -7,7 +7,7 @@ import pytest
 from contactgym.models import arms
 from contactgym.models import chain as chain_mod
 from contactgym.models.arms import ROBOTS, PlanarA465Model, motor_terms
-from contactgym.models.small import solve3
+from contactgym.models.small import dot3, solve3
 from contactgym.models.urdf import assets_dir, chain_to_urdf
 from contactgym.sim import PhysicsSettings, Robot, World
 
@@ -274,3 +274,12 @@ def test_shipped_urdfs_are_generated_from_the_tables():
         assert shipped == chain_to_urdf(spec_fn()), (
             f"assets/{name}.urdf is stale: run python -m contactgym.models.urdf"
         )
+
+
+def test_dot3_is_numpy_dot_bitwise():
+    """The float laws' dot products (the cooperative law's j m, j dm, j' m) give the very value
+    numpy's dot of (3,) arrays gives, on random vectors over many magnitudes."""
+    rng = np.random.default_rng(0)
+    for _ in range(2000):
+        a, b = rng.normal(size=3) * 10.0 ** rng.integers(-6, 6, 3), rng.normal(size=3)
+        assert dot3(a.tolist(), b.tolist()) == float(a.dot(b))

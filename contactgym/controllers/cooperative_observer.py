@@ -54,7 +54,7 @@ import math
 import numpy as np
 
 from ..models.filters import FilteredDifference, LowPass
-from ..models.small import solve3
+from ..models.small import dot3, solve3
 from .base import Policy, torque_to_action
 
 
@@ -69,12 +69,10 @@ def rank1_pinv(j, dj):
 
     On plain floats: j and dj sequences of 3 floats; returns two lists of 3 floats.
     """
-    j0, j1, j2 = j
-    d0, d1, d2 = dj
-    S = 1.0 / (j0 * j0 + j1 * j1 + j2 * j2)  # (j j^T)^-1
-    J_plus = [j0 * S, j1 * S, j2 * S]
-    c = 2.0 * (d0 * j0 + d1 * j1 + d2 * j2)  # 2 dj j^T
-    return J_plus, [(d - jp * c) * S for d, jp in zip(dj, J_plus)]  # noqa: B905 (3 and 3)
+    S = 1.0 / dot3(j, j)  # (j j^T)^-1
+    J_plus = [j_i * S for j_i in j]
+    c = 2.0 * dot3(dj, j)  # 2 dj j^T
+    return J_plus, [(dj_i - Jp_i * c) * S for dj_i, Jp_i in zip(dj, J_plus, strict=True)]
 
 
 #: the tare window ends where a pad's reference comes within this of its face (m): the pads
@@ -207,9 +205,12 @@ class CooperativeArmLaw:
         "numdiff", q^ = q, z = 0 and q'_o = q^' = the low-passed backward difference."""
         if self.velocity == "observer":
             L, L_kd = self.Lambda, self._L_kd
-            z = [a - b for a, b in zip(q, self.q_hat)]  # (6)  # noqa: B905 (3 and 3)
-            dq_hat = [v + L_kd * e for v, e in zip(self.v, z)]  # (23)  # noqa: B905
-            return self.q_hat, dq_hat, [d - L * e for d, e in zip(dq_hat, z)], z  # (15)  # noqa: B905
+            z = [q_i - qh_i for q_i, qh_i in zip(q, self.q_hat, strict=True)]  # (6) z = q - q^
+            # (23): q^' = v + (Lambda + k_d) z
+            dq_hat = [v_i + L_kd * z_i for v_i, z_i in zip(self.v, z, strict=True)]
+            # (15): q'_o = q^' - Lambda z
+            dq_o = [dqh_i - L * z_i for dqh_i, z_i in zip(dq_hat, z, strict=True)]
+            return self.q_hat, dq_hat, dq_o, z
         dq = self._numdiff.update(q)
         self.q_hat = list(q)
         return q, dq, dq, [0.0] * 3
@@ -224,12 +225,13 @@ class CooperativeArmLaw:
         self.constrained = constrained
         q_d, dq_d, ddq_d = self.references(x_d, dx_d, ddx_d)
         q_hat, dq_hat, dq_o, z = self._estimate(q)
-        # the motion terms of (9) and (18), on which Q acts
-        m = [a - Lam * (b - c) for a, b, c in zip(dq_d, q_hat, q_d)]  # noqa: B905 (all 3)
-        dm = [a - Lam * (b - c) for a, b, c in zip(ddq_d, dq_hat, dq_d)]  # noqa: B905
+        # the motion terms of (9) and (18), on which Q acts: m = q'_d - Lambda (q^ - q_d),
+        # dm = q''_d - Lambda (q^' - q'_d)
+        m = [a - Lam * (b - c) for a, b, c in zip(dq_d, q_hat, q_d, strict=True)]
+        dm = [a - Lam * (b - c) for a, b, c in zip(ddq_d, dq_hat, dq_d, strict=True)]
         if constrained:
             B, sign = self.B, self.sign
-            x, J = self.arm._kinematics(q)  # the tip and the Jacobian's rows, floats
+            x, J = self.arm.kinematics(q)  # the tip and the Jacobian's rows, floats
             j = [sign * v for v in J[0]]  # J_phi of phi = sign (x - b) (docs/papers.md A6)
             # J_phi' along q'_o (AN1)
             dj = [sign * v for v in self.arm.jacobian_dot(q, dq_o)[0].tolist()]
@@ -240,34 +242,34 @@ class CooperativeArmLaw:
             zeta = -self.A * phi_f + B * dlam  # (14)
             f = -self.beta * dp + self.xi_bar * phi_f + self.xi * self.dF  # force term of (9)
             # (9): Q m + J^+ f = m + J^+ (f - j m)
-            f_t = f - (j[0] * m[0] + j[1] * m[1] + j[2] * m[2])
-            dq_r = [a + b * f_t for a, b in zip(m, J_plus)]  # noqa: B905 (3 and 3)
+            f_t = f - dot3(j, m)
+            dq_r = [m_i + Jp_i * f_t for m_i, Jp_i in zip(m, J_plus, strict=True)]
             # (18) with p''_d - beta (p' - p'_d) = 0 (p' = 0 by (4)) and Q' = -(J^+' j + J^+ j'):
             # Q dm + J^+ (xi_bar zeta + xi dlam) + Q' m + J^+' f
             #   = dm + J^+ (xi_bar zeta + xi dlam - j dm - j' m) + J^+' (f - j m)
-            c = (
-                self.xi_bar * zeta
-                + self.xi * dlam
-                - (j[0] * dm[0] + j[1] * dm[1] + j[2] * dm[2])
-                - (dj[0] * m[0] + dj[1] * m[1] + dj[2] * m[2])
-            )
-            ddq_r = [a + b * c + d * f_t for a, b, d in zip(dm, J_plus, dJ_plus)]  # noqa: B905
+            c = self.xi_bar * zeta + self.xi * dlam - dot3(j, dm) - dot3(dj, m)
+            ddq_r = [
+                dm_i + Jp_i * c + dJp_i * f_t
+                for dm_i, Jp_i, dJp_i in zip(dm, J_plus, dJ_plus, strict=True)
+            ]
             lam_f = lam_d + zeta / B - self.K_F * self.dF
             tau_f = [v * lam_f for v in j]  # J_phi^T (...) of (21)
             self.w = self._eA * self.w + (1.0 - self._eA) / self.A * dlam  # (12), exact
             self.dF = self.dF + T * dlam  # (11), rectangle rule
         else:  # free motion: Q = I, J_phi = 0 (docs/papers.md AN3)
             dq_r, ddq_r, tau_f = m, dm, (0.0, 0.0, 0.0)
-        # (21): H q''_r + C(q, q'_r) q'_r + D q'_r + g by recursive Newton-Euler
+        # (21): tau = H q''_r + C(q, q'_r) q'_r + D q'_r + g (recursive Newton-Euler, h)
+        #             - K_R (q'_o - q'_r) - J_phi^T (...)
         h = self.arm.inverse_dynamics(q, dq_r, ddq_r).tolist()
         tau = [
-            a - k * (b - c) - d
-            for a, k, b, c, d in zip(h, self.K_R, dq_o, dq_r, tau_f)  # noqa: B905 (all 3)
+            h_i - k_i * (a - b) - f_i
+            for h_i, k_i, a, b, f_i in zip(h, self.K_R, dq_o, dq_r, tau_f, strict=True)
         ]
         if self.velocity == "observer":  # (23)-(24), forward Euler
             kd_L = self._kd_L
-            self.q_hat = [a + T * b for a, b in zip(q_hat, dq_hat)]  # noqa: B905 (3 and 3)
-            self.v = [a + T * (b + kd_L * e) for a, b, e in zip(self.v, ddq_r, z)]  # noqa: B905
+            self.q_hat = [a + T * b for a, b in zip(q_hat, dq_hat, strict=True)]  # q^ += T q^'
+            # v += T (q''_r + k_d Lambda z)
+            self.v = [a + T * (b + kd_L * e) for a, b, e in zip(self.v, ddq_r, z, strict=True)]
         self.z, self.dq_o = z, dq_o
         return tau
 

@@ -541,7 +541,7 @@ class CooperativeGraspEnv(ContactEnv):
         """Pad contact points, fk(q_i) + offset_i (6 floats, a list), of the joint positions q
         (6 floats): the models' closed-form kinematics on floats."""
         (m0, m1), o = self.models, self._offsets_f
-        p = m0._kinematics(q[:3], jacobian=False) + m1._kinematics(q[3:], jacobian=False)
+        p = m0.kinematics(q[:3], jacobian=False) + m1.kinematics(q[3:], jacobian=False)
         return [p[0] + o[0], p[1] + o[1], p[2] + o[2], p[3] + o[3], p[4] + o[4], p[5] + o[5]]
 
     def _observe(self):

@@ -788,10 +788,10 @@ class SurfaceTrackingEnv(ContactEnv):
         the observation and the log share."""
         self._q, self._dq = self.robot.state_lists()
         self.contact_reading = self.sensor.read()  # the base reads contact and penetration
-        self._x = self.model._pose(self._q)  # the true pose fk(q) (errors, log), floats
+        self._x = self.model.pose(self._q)  # the true pose fk(q) (errors, log), floats
         if self._resolution > 0:  # the encoders' counts, and the pose the robot computes
             self._q_obs = quantise(self._q, self._resolution)
-            self._x_obs = self.model._pose(self._q_obs)
+            self._x_obs = self.model.pose(self._q_obs)
         else:
             self._q_obs, self._x_obs = self._q, self._x
         self._refs = self.task.references(self.world.time)

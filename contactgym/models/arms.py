@@ -444,7 +444,7 @@ class PlanarA465Model(ArmModel):
 
     # The closed forms below run on plain floats with the math module (bitwise equal to numpy's
     # cos/sin on this project's machine, several times cheaper on scalars).
-    def _pose(self, q) -> tuple:
+    def pose(self, q) -> tuple:
         """[B.4-B.5] (x, y, phi) as a tuple of floats (the closed form :meth:`fk` returns as an
         array)."""
         a1, a2, a3 = self._a
@@ -460,7 +460,7 @@ class PlanarA465Model(ArmModel):
 
     def fk(self, q):
         """[B.4-B.5] (x, y, phi), (3,)."""
-        return np.array(self._pose(q))
+        return np.array(self.pose(q))
 
     def tip_position(self, q):
         x = self.fk(q)
@@ -623,7 +623,7 @@ class AnthropomorphicModel(ArmModel):
         self._base = tuple(self.base_xyz.tolist())
         self._cs = (math.cos(self.base_yaw), math.sin(self.base_yaw))
 
-    def _kinematics(self, q, jacobian: bool = True):
+    def kinematics(self, q, jacobian: bool = True):
         """The closed forms on floats: the tip position p (3 floats) and, with ``jacobian``, the
         rows of d p / d q (3 x 3 floats), from one set of sines and cosines.
 
@@ -673,18 +673,18 @@ class AnthropomorphicModel(ArmModel):
 
     # ------------------------------------------------------------------- the API
     def fk(self, q):
-        """Tip position in the world, (3,) (see :meth:`_kinematics`)."""
-        return np.array(self._kinematics(q, jacobian=False))
+        """Tip position in the world, (3,) (see :meth:`kinematics`)."""
+        return np.array(self.kinematics(q, jacobian=False))
 
     tip_position = fk
 
     def jacobian(self, q):
         """Closed-form d fk / dq in the world frame, (3, 3)."""
-        return np.array(self._kinematics(q)[1])
+        return np.array(self.kinematics(q)[1])
 
     def fk_jacobian(self, q):
         """(fk(q), jacobian(q)) from one set of sines and cosines."""
-        p, J = self._kinematics(q)
+        p, J = self.kinematics(q)
         return np.array(p), np.array(J)
 
     def ik(self, x, elbow_up: bool = True):
@@ -695,7 +695,7 @@ class AnthropomorphicModel(ArmModel):
         """(q, dq) = (ik(x), jacobian(q)^-1 dx), (3,) each, elbow up; ValueError out of reach,
         ``numpy.linalg.LinAlgError`` where the Jacobian is exactly singular."""
         q = self._joint_angles(x, True)
-        return np.array(q), solve3(self._kinematics(q)[1], dx)
+        return np.array(q), solve3(self.kinematics(q)[1], dx)
 
     def jacobian_dot(self, q, u):
         """dJ/dt along u (dq = u) of :meth:`jacobian`, in closed form, (3, 3)."""

@@ -44,6 +44,12 @@ def floats_n(value, n: int) -> list:
     return np.asarray(value, float).reshape(n).tolist()
 
 
+def dot3(a, b) -> float:
+    """a . b of two 3-vectors of floats, summed left to right as numpy's dot of (3,) arrays
+    sums them (the same value; a test checks it)."""
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
 def norm3(v) -> float:
     """||v|| of a 3-vector, the same value as np.linalg.norm (sqrt of the dot) at ~1/5 the cost."""
     return math.sqrt(v.dot(v))
