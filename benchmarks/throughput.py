@@ -1,8 +1,13 @@
 """Throughput of every env against raw PyBullet stepping of the same scene.
 
-    python -m benchmarks.throughput [--env ID ...] [--steps N] [--json FILE]
+    python -m benchmarks.throughput [--env ID ... | --all] [--steps N] [--json FILE]
     python -m benchmarks.throughput --markdown FILE [--before FILE]   (README table from JSON)
     python -m benchmarks.throughput --env ID --profile [--baseline]   (the hot path, cProfile)
+    python -m benchmarks.throughput [--env ID ...] --breakdown [--baseline]   (us per part)
+
+The default ids are the six envs' own (the targets are theirs); ``--all`` adds the
+``*Hardware-v0`` ids, the same envs with the papers' sensing, whose extra sensing work is
+overhead too.
 
 For each env, measured in one run side by side:
   (a) env steps/s, physics steps/s and real-time factor with random actions;
@@ -419,7 +424,8 @@ def breakdown(env_id: str, steps: int, baseline: bool, repeat: int = 5) -> dict:
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("--env", nargs="+", default=None)
+    p.add_argument("--env", nargs="+", default=None, help="ids (default: the six envs' own)")
+    p.add_argument("--all", action="store_true", help="every id, the *Hardware-v0 ones too")
     p.add_argument("--steps", type=int, default=2000, help="env steps per measurement")
     p.add_argument("--repeat", type=int, default=3, help="rounds per timing (the fastest counts)")
     p.add_argument("--json", default=None, help="write the records to this file")
@@ -435,11 +441,11 @@ def main(argv=None) -> int:
     )
     args = p.parse_args(argv)
     if args.profile:
-        for env_id in args.env or contactgym.env_ids():
+        for env_id in args.env or contactgym.env_ids(hardware=args.all):
             profile(env_id, args.steps, args.baseline)
         return 0
     if args.breakdown:
-        for env_id in args.env or contactgym.env_ids(hardware=False):
+        for env_id in args.env or contactgym.env_ids(hardware=args.all):
             row = breakdown(env_id, args.steps, args.baseline)
             loop = "baseline" if args.baseline else "random actions"
             print(f"{env_id} ({loop}), us per control step, fastest of 5 rounds:")
@@ -455,7 +461,7 @@ def main(argv=None) -> int:
                 before = json.load(f)
         print(markdown_table(records, before))
         return 0
-    ids = args.env or contactgym.env_ids()
+    ids = args.env or contactgym.env_ids(hardware=args.all)
     machine = (
         f"{cpu_model()}, {platform.machine()} {os.cpu_count()} cores, "
         f"{platform.python_version()}, "
