@@ -340,11 +340,29 @@ STEP_HOOKS = (
 )
 
 
+def _wrapper_cost(env, steps: int) -> float:
+    """Seconds for ``steps`` steps of ``gymnasium.make``'s wrapper stack alone: the wrapped
+    step around an env step that returns its last result at once (a stub on the instance)."""
+    u = env.unwrapped
+    env.reset(seed=0)
+    action = env.action_space.sample()
+    result = u.step(action)
+    u.step = lambda action: result  # the instance's stub, removed below
+    try:
+        env.reset(seed=0)
+        t0 = time.perf_counter()
+        for _ in range(steps):
+            env.step(action)
+        return time.perf_counter() - t0
+    finally:
+        del u.step
+
+
 def breakdown(env_id: str, steps: int, baseline: bool, repeat: int = 5) -> dict:
     """Where an env's step time goes, us per control step: each base hook of ``STEP_HOOKS``,
     the physics (``World.step``: the torque re-sends and ``stepSimulation``), the rest of
     ``ContactEnv.step`` (``step body``: the info dict, the checks' glue), gymnasium's wrapper
-    stack (``gymnasium.make``'s wrappers: the wrapped step minus the unwrapped one), the action's
+    stack (``gymnasium.make``'s wrappers around a stub step, :func:`_wrapper_cost`), the action's
     own computation (``policy``), and the raw stepping of the same physics (:func:`_raw`). Each
     entry is its fastest of ``repeat`` rounds. The hooks are timed by wrapping them, in a round
     of their own: the parts are each a little slower than in the untimed step, by in all
@@ -412,7 +430,7 @@ def breakdown(env_id: str, steps: int, baseline: bool, repeat: int = 5) -> dict:
     parts = {k: fastest[k] for k in order if k in fastest}
     best = {
         "total (gymnasium.make)": fastest["wrapped"],
-        "wrappers": fastest["wrapped"] - fastest["unwrapped"],
+        "wrappers": min(_wrapper_cost(env, steps) for _ in range(repeat)) / steps * 1e6,
         **parts,
         "step body": fastest["timed"] - sum(parts.values()),
         "timers (not in total)": fastest["timed"] - fastest["unwrapped"],

@@ -19,10 +19,9 @@ def test_measure_reports_every_ratio():
 def test_breakdown_times_every_part_of_the_step():
     for baseline in (False, True):
         row = T.breakdown(ENV, 200, baseline, repeat=1)
-        parts = ("policy", *T.STEP_HOOKS, "physics", "step body", "raw physics")
+        parts = ("policy", *T.STEP_HOOKS, "physics", "step body", "raw physics", "wrappers")
         for key in parts:
             assert math.isfinite(row[key]) and row[key] > 0, (baseline, key)
-        assert math.isfinite(row["wrappers"])  # a difference of two timings: may be noise
         # the baseline's own computation is part of its loop; a random action's costs ~nothing
         assert (row["policy"] > 2.0) == baseline
         # the env advances the same physics the raw replay does, with the env's work around it
