@@ -149,12 +149,13 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from operator import mul, sub
+from operator import add, mul, sub
 from typing import NamedTuple
 
 import numpy as np
 
 from ..models.arms import PAD_RADIUS, AnthropomorphicModel, spatial_a255_spec, spatial_a465_spec
+from ..models.small import dot3
 from ..models.trajectories import cooperative_force, quintic, quintic_segment
 from ..sim import (
     ForceNoise,
@@ -542,7 +543,7 @@ class CooperativeGraspEnv(ContactEnv):
         (6 floats): the models' closed-form kinematics on floats."""
         (m0, m1), o = self.models, self._offsets_f
         p = m0.kinematics(q[:3], jacobian=False) + m1.kinematics(q[3:], jacobian=False)
-        return [p[0] + o[0], p[1] + o[1], p[2] + o[2], p[3] + o[3], p[4] + o[4], p[5] + o[5]]
+        return list(map(add, p, o))
 
     def _observe(self):
         q, dq = self._state()
@@ -622,9 +623,10 @@ class CooperativeGraspEnv(ContactEnv):
         if self._dropped:
             return {"drop": -p.drop_weight}
         x_d, f_d, constrained = self._refs
-        a, b, c, d, e, f = map(sub, self._x, x_d)  # the pad errors e_1 = (a, b, c), e_2 = (d, e, f)
+        e = list(map(sub, self._x, x_d))  # the pad errors e_1 = e[:3], e_2 = e[3:]
         # ||e_1|| + ||e_2||, each the root of its sum of squares (the value of np.linalg.norm)
-        err = math.sqrt(a * a + b * b + c * c) + math.sqrt(d * d + e * e + f * f)
+        e1, e2 = e[:3], e[3:]
+        err = math.sqrt(dot3(e1, e1)) + math.sqrt(dot3(e2, e2))
         terms = {"position": -p.position_weight * err}
         if constrained:
             lam = self._lam_true

@@ -75,8 +75,8 @@ class Robot:
 
     def state(self) -> tuple[np.ndarray, np.ndarray]:
         """Joint positions and velocities, (n,) each."""
-        states = pybullet.getJointStates(self.body, self.joint_ids, self.cid)  # id positional:
-        return np.array([s[0] for s in states]), np.array([s[1] for s in states])  # cheaper
+        states = pybullet.getJointStates(self.body, self.joint_ids, self.cid)  # id positional
+        return np.array([s[0] for s in states]), np.array([s[1] for s in states])
 
     def state_lists(self) -> tuple[list, list]:
         """:meth:`state` as two lists of floats (for hot paths that compute on floats)."""
