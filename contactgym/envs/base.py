@@ -519,9 +519,12 @@ class ContactEnv(gym.Env):
             raise ValueError(f"observation has {len(values)} values, its fields {self._n_values}")
         # every float within +-max_abs_observation: a finite sum (a NaN or inf makes it NaN or
         # inf; n values below 1e6 cannot overflow) and the extremes (three C loops, not one
-        # Python loop); then the few entries whose field has tighter finite bounds
+        # Python loop), unless every float has tighter bounds; then the entries whose field
+        # has tighter finite bounds (the comparisons fail for NaN)
         m = self.max_abs_observation
-        if not (math.isfinite(sum(values)) and -m <= min(values) and max(values) <= m):
+        if self._loose_bounds and not (
+            math.isfinite(sum(values)) and -m <= min(values) and max(values) <= m
+        ):
             return False
         for i, lo, hi in self._tight_bounds:
             if not lo <= values[i] <= hi:
@@ -556,6 +559,8 @@ class ContactEnv(gym.Env):
         self._tight_bounds = tuple(
             (i, lo, hi) for i, (lo, hi) in enumerate(pairs) if lo > -m or hi < m
         )
+        #: whether some float has only the +-max_abs_observation bounds
+        self._loose_bounds = len(self._tight_bounds) < len(pairs)
 
     def _pack_fields(self, values: dict) -> dict:
         """The observation of ``_observe``'s values by field key (floats, sequences or arrays of
