@@ -86,7 +86,7 @@ class Robot:
     def set_torques(self, tau) -> None:
         """The joint torques (N m or N) re-sent before every physics step until the next call:
         an array, or a fresh list of floats (kept as it is, not copied)."""
-        self._torque = tau if type(tau) is list else [float(t) for t in tau]
+        self._torque = tau if type(tau) is list else np.asarray(tau, dtype=np.float64).tolist()
 
     @property
     def torques(self) -> np.ndarray:
@@ -126,12 +126,12 @@ class Robot:
     def inverse_dynamics(self, q, dq, ddq) -> np.ndarray:
         """PyBullet's inverse dynamics plus the URDF joint damping D dq, which it omits."""
         dq = np.asarray(dq, float)
-        tau = pybullet.calculateInverseDynamics(
+        tau = pybullet.calculateInverseDynamics(  # the client id positional (no keyword parsing)
             self.body,
             np.asarray(q, float).tolist(),
             dq.tolist(),
             np.asarray(ddq, float).tolist(),
-            physicsClientId=self.cid,
+            self.cid,
         )
         return np.array(tau) + self.damping * dq
 

@@ -218,7 +218,7 @@ class World:
 
     def base_position(self, body: int) -> tuple:
         """World position (x, y, z) of a body's base, a tuple of floats."""
-        return pybullet.getBasePositionAndOrientation(body, physicsClientId=self.cid)[0]
+        return pybullet.getBasePositionAndOrientation(body, self.cid)[0]  # id positional
 
     def camera_image(self, eye, target, up, width: int, height: int, fov: float = 45.0):
         """An offscreen (width x height) RGB frame, (height, width, 3) uint8, from a pinhole
