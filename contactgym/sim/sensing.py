@@ -9,7 +9,6 @@ import numpy as np
 from .bullet import pybullet
 
 
-@dataclass
 class ContactReading:
     """What the contact sensor reports, all in the world frame.
 
@@ -18,27 +17,45 @@ class ContactReading:
     normal: unit normal pointing from the body to the robot (0 when not in contact), (3,).
     point: normal-force-weighted contact point, (3,).
     n_points: number of contact points; penetration: deepest penetration (m, >= 0).
+
+    A reading is a value, never updated in place. ``normal`` and ``point`` are built when read
+    (a fresh array each time) from the floats the sensor kept: the envs' steps read only the
+    force, its normal part and the penetration.
     """
 
-    force: np.ndarray
-    normal_force: float
-    normal: np.ndarray
-    point: np.ndarray
-    n_points: int
-    penetration: float
+    __slots__ = ("force", "normal_force", "_normal", "_point", "n_points", "penetration")
+
+    def __init__(self, force, normal_force: float, normal, point, n_points: int, penetration):
+        self.force, self.normal_force = force, normal_force
+        self._normal, self._point = normal, point  # 3 floats (a tuple) or an array each
+        self.n_points, self.penetration = n_points, penetration
+
+    @property
+    def normal(self) -> np.ndarray:
+        return np.array(self._normal, dtype=float)
+
+    @property
+    def point(self) -> np.ndarray:
+        return np.array(self._point, dtype=float)
 
     @property
     def in_contact(self) -> bool:
         return self.n_points > 0 and self.normal_force > 0.0
 
+    def __repr__(self) -> str:
+        return (
+            f"ContactReading(force={self.force!r}, normal_force={self.normal_force!r}, "
+            f"normal={self.normal!r}, point={self.point!r}, n_points={self.n_points!r}, "
+            f"penetration={self.penetration!r})"
+        )
+
 
 def _no_contact() -> ContactReading:
-    """The reading of no contact: zeros, its arrays read-only (one instance, shared by every
-    read without contact points: a reading is a value, never updated in place)."""
-    zeros = [np.zeros(3) for _ in range(3)]
-    for z in zeros:
-        z.flags.writeable = False
-    return ContactReading(zeros[0], 0.0, zeros[1], zeros[2], 0, 0.0)
+    """The reading of no contact: zeros (one instance, shared by every read without contact
+    points; its force array read-only)."""
+    force = np.zeros(3)
+    force.flags.writeable = False
+    return ContactReading(force, 0.0, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), 0, 0.0)
 
 
 NO_CONTACT = _no_contact()
@@ -54,15 +71,16 @@ class ContactSensor:
 
     def __init__(self, world, robot_body: int, link: int, other_body: int | None = None):
         self.client = world.client
-        self._query = {"bodyA": robot_body, "linkIndexA": link, "physicsClientId": world.cid}
-        if other_body is not None:
-            self._query["bodyB"] = other_body
+        # getContactPoints' arguments, positional (no keyword parsing per read): bodyA, bodyB,
+        # linkIndexA, linkIndexB, physicsClientId, with pybullet's "any" defaults -1 and -2
+        body_b = -1 if other_body is None else other_body
+        self._query = (robot_body, body_b, link, -2, world.cid)
         self.robot_body = robot_body
         self.link = link
         self.other_body = other_body
 
     def read(self) -> ContactReading:
-        points = pybullet.getContactPoints(**self._query)
+        points = pybullet.getContactPoints(*self._query)
         if not points:
             return NO_CONTACT
         if len(points) == 1:  # the usual case (a ball tip): plain floats, no accumulation
@@ -75,9 +93,7 @@ class ContactSensor:
                     fn * n[2] + f1 * d1[2] + f2 * d2[2],
                 )
             )
-            return ContactReading(
-                force, max(fn, 0.0), np.array(n), np.array(c[6]), 1, max(0.0, -c[8])
-            )
+            return ContactReading(force, max(fn, 0.0), n, c[6], 1, max(0.0, -c[8]))
         force = np.zeros(3)
         normal_sum = np.zeros(3)
         point = np.zeros(3)
