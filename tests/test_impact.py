@@ -446,7 +446,8 @@ def test_planar_arm_decoupling_and_pose_closed_forms_match_the_model():
 @pytest.mark.parametrize("cls", [ImpactEnv, ArmImpactEnv])
 def test_action_check_clips_like_np_clip_on_every_path(cls):
     """float32 and float64 arrays (the base's float fast path) and lists (its array path) are
-    clipped to the box exactly as np.clip does; NaN/inf raise."""
+    clipped to the box exactly as np.clip does, as the floats ``action_floats`` declares;
+    NaN/inf raise."""
     env = cls(duration=0.001)
     env.reset(seed=0)
     rng = np.random.default_rng(0)
@@ -459,6 +460,9 @@ def test_action_check_clips_like_np_clip_on_every_path(cls):
         assert env._validate_action(a.tolist()) == expected
         inside = np.clip(a, -1, 1)
         assert env._validate_action(inside) == inside.astype(np.float64).tolist()
+    # action_floats: the hook gets Python floats, also from an integer array (the array path)
+    ints = env._validate_action(np.ones(n, dtype=np.int64))
+    assert ints == [1.0] * n and all(type(v) is float for v in ints)
     for bad in (np.nan, np.inf, -np.inf):
         with pytest.raises(ValueError):
             env._validate_action(np.full(n, bad, np.float32))

@@ -73,6 +73,8 @@ class ContactEnv(gym.Env):
         default_conditions: the profile of the class ("ideal"; the ``*Hardware-v0`` ids pass
             ``conditions="hardware"``).
         observation_fields: the Dict observation (:class:`~contactgym.envs.schema.Field`).
+        action_floats: whether ``_apply_action`` gets the checked action as a list of Python
+            floats (for envs whose laws run on floats) instead of a float64 array (False).
         log_columns: the :class:`~contactgym.envs.schema.EpisodeLog` columns, one row per
             control step (``self.log``, cleared at reset).
         playback_speed: simulated seconds per second of video and of the GUI's wall clock (1 is
@@ -114,6 +116,7 @@ class ContactEnv(gym.Env):
     condition_table: tuple = ()
     default_conditions = "ideal"
     observation_fields: tuple = ()
+    action_floats = False
     log_columns: tuple = ()
     playback_speed = 1.0
     render_size = (320, 240)
@@ -419,25 +422,32 @@ class ContactEnv(gym.Env):
             self._start_playback()
         return obs, info
 
-    def _validate_action(self, action) -> np.ndarray:
-        """The action as a float64 array: NaN/inf, a wrong shape or a non-numeric action raise
-        ``ValueError``; a Box action outside its bounds is clipped (documented)."""
+    def _validate_action(self, action) -> np.ndarray | list:
+        """The action as a float64 array (a list of floats where the env declares
+        ``action_floats``): NaN/inf, a wrong shape or a non-numeric action raise ``ValueError``;
+        a Box action outside its bounds is clipped (documented)."""
         bounds = self._action_bounds
-        if bounds is not None and type(action) is np.ndarray and action.shape == bounds[2]:
-            # the usual input, checked on plain floats: where every entry has the same bounds
-            # (the torque boxes) the extremes and a finite sum (NaN or inf make it non-finite)
-            # are three C loops; else one comparison per entry (a NaN fails it too)
+        if (
+            bounds is not None
+            and type(action) is np.ndarray
+            and action.shape == bounds[2]
+            and action.dtype.kind == "f"
+        ):
+            # the usual input (a float array), checked on plain floats: where every entry has
+            # the same bounds (the torque boxes) the extremes and a finite sum (NaN or inf make
+            # it non-finite) are three C loops; else one comparison per entry (a NaN fails it
+            # too). The floats of a float array are exactly those of its float64 copy
             values, uniform = action.tolist(), bounds[5]
             if uniform is not None:
                 lo, hi = uniform
                 if math.isfinite(sum(values)) and lo <= min(values) and max(values) <= hi:
-                    return action.astype(np.float64)
+                    return values if self.action_floats else action.astype(np.float64)
             else:
                 for v, lo, hi in zip(values, bounds[3], bounds[4], strict=True):
                     if not lo <= v <= hi:
                         break
                 else:
-                    return action.astype(np.float64)
+                    return values if self.action_floats else action.astype(np.float64)
         space = self.action_space
         try:
             a = np.asarray(action, dtype=np.float64)
@@ -464,8 +474,8 @@ class ContactEnv(gym.Env):
             low, high = self._action_bounds[:2]
             # documented behaviour: actions outside [low, high] are clipped (two ufuncs are
             # several times cheaper than np.clip on a 3-vector)
-            return np.minimum(np.maximum(a, low), high)
-        return a
+            a = np.minimum(np.maximum(a, low), high)
+        return a.tolist() if self.action_floats else a
 
     def step(self, action):
         if self.world is None or self._last_obs is None:

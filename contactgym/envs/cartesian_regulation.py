@@ -227,6 +227,7 @@ class CartesianRegulationEnv(ContactEnv):
     __doc__ = __doc__
 
     physics = PhysicsSettings(dt=2e-4, steps_per_control=5, gravity=(0.0, 0.0, -9.81))
+    action_floats = True  # the laws run on floats: _apply_action takes the action's floats
     baselines = {
         "pd": f"{_PD}:make_pd",
         "pascal": f"{_PD}:make_pascal",
@@ -385,8 +386,7 @@ class CartesianRegulationEnv(ContactEnv):
         g, v_s = self._coulomb_gains, self._coulomb_velocity
         return [g[i] * math.tanh(dq[i] / v_s) for i in AXES]
 
-    def _apply_action(self, action: np.ndarray) -> None:
-        a = action.tolist()
+    def _apply_action(self, a: list) -> None:
         limit = self._limit
         self._force = f = [a[i] * limit[i] for i in AXES]  # the actuator forces f = a f_max
         self._saturated = max(map(abs, a)) >= 1.0  # some axis at its limit (a is clipped)

@@ -370,6 +370,7 @@ class CooperativeGraspEnv(ContactEnv):
     __doc__ = __doc__
 
     physics = PhysicsSettings(dt=1e-3, steps_per_control=9, solver_iterations=10)
+    action_floats = True  # the laws run on floats: _apply_action takes the action's floats
     baselines = {
         "observer": "contactgym.controllers.cooperative_observer:make_observer",
         "numdiff": "contactgym.controllers.cooperative_observer:make_numdiff",
@@ -525,7 +526,7 @@ class CooperativeGraspEnv(ContactEnv):
 
     # ------------------------------------------------------------------ step
     def _apply_action(self, a):
-        self._tau = tau = list(map(mul, a.tolist(), self._limits))  # a * limits, floats
+        self._tau = tau = list(map(mul, a, self._limits))  # a * limits, floats
         self.robots[0].set_torques(tau[:3])
         self.robots[1].set_torques(tau[3:])
         if self.fixture is not None and self._steps + 1 >= self._lift_step:

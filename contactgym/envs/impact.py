@@ -174,6 +174,7 @@ class _ImpactEnv(ContactEnv):
 
     max_penetration = 0.05
     playback_speed = 0.02  # slow motion x50: 0.3 s of impact in a 15 s clip
+    action_floats = True  # the laws run on floats: _apply_action takes the action's floats
     baselines = {
         "fixed": _IMPEDANCE + "make_fixed",
         "fixed_light": _IMPEDANCE + "make_fixed_light",
@@ -290,10 +291,6 @@ class _ImpactEnv(ContactEnv):
             if draw_a
             else self._zero_task
         )
-
-    def _validate_action(self, action) -> list:
-        """The base class's check (errors, clipping), as a list of floats."""
-        return super()._validate_action(action).tolist()
 
     def _apply_action(self, action: list) -> None:
         self.robot.set_torques([a * t for a, t in zip(action, self._limit, strict=True)])

@@ -627,6 +627,7 @@ class SurfaceTrackingEnv(ContactEnv):
     __doc__ = __doc__
 
     physics = PhysicsSettings(dt=5e-4, steps_per_control=6, gravity=(0.0, -9.81, 0.0))
+    action_floats = True  # the laws run on floats: _apply_action takes the action's floats
     baselines = {
         "pid_local": "contactgym.controllers.surface_pid:make_pid_local",
         "adaptive": "contactgym.controllers.surface_adaptive:make_adaptive",
@@ -780,7 +781,7 @@ class SurfaceTrackingEnv(ContactEnv):
 
     # ------------------------------------------------------------------ steps
     def _apply_action(self, a):
-        self._tau = tuple(map(mul, a.tolist(), self._limits))  # a * torque_limit
+        self._tau = tuple(map(mul, a, self._limits))  # a * torque_limit
         self.robot.set_torques(self._tau)
 
     def _sample(self):
