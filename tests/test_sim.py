@@ -206,6 +206,26 @@ def test_world_owns_its_client_and_save_restore():
     w2.close()
 
 
+def test_every_query_goes_to_its_own_worlds_client():
+    """A robot in a second world (client id 1 or more) reads its own state and inverse dynamics,
+    not the first world's: the client id reaches each PyBullet call (passed positionally where
+    the signature allows, by keyword where it does not: calculateInverseDynamics' fifth
+    positional argument is its flags)."""
+    worlds = [World(PLANAR), World(PLANAR)]
+    q0s = ([0.3, -0.5, 0.1], [0.9, -1.2, 0.4])
+    robots = [Robot(w, "a465_planar", q0=q0) for w, q0 in zip(worlds, q0s, strict=True)]
+    assert worlds[1].cid != worlds[0].cid
+    dq, ddq = [0.1, -0.2, 0.3], [1.0, 0.5, -0.5]
+    for robot, q0 in zip(robots, q0s, strict=True):
+        assert robot.state_lists()[0] == pytest.approx(q0)
+        alone = World(PLANAR)  # the same arm alone: the inverse dynamics to expect
+        ref = Robot(alone, "a465_planar", q0=q0).inverse_dynamics(q0, dq, ddq)
+        np.testing.assert_array_equal(robot.inverse_dynamics(q0, dq, ddq), ref)
+        alone.close()
+    for w in worlds:
+        w.close()
+
+
 def test_invalid_physics_settings_raise():
     with pytest.raises(ValueError):
         PhysicsSettings(dt=0.0).validate()

@@ -125,15 +125,16 @@ class Robot:
 
     def inverse_dynamics(self, q, dq, ddq) -> np.ndarray:
         """PyBullet's inverse dynamics plus the URDF joint damping D dq, which it omits."""
-        dq = np.asarray(dq, float)
-        tau = pybullet.calculateInverseDynamics(  # the client id positional (no keyword parsing)
+        dq = np.asarray(dq, float).tolist()
+        tau = pybullet.calculateInverseDynamics(
             self.body,
             np.asarray(q, float).tolist(),
-            dq.tolist(),
+            dq,
             np.asarray(ddq, float).tolist(),
-            self.cid,
+            physicsClientId=self.cid,  # by keyword: the fifth positional argument is flags
         )
-        return np.array(tau) + self.damping * dq
+        # tau + D dq joint by joint on floats: numpy's two roundings, without its per-call cost
+        return np.array([t + d * v for t, d, v in zip(tau, self.damping.tolist(), dq, strict=True)])
 
     def gravity(self, q) -> np.ndarray:
         return self.inverse_dynamics(q, np.zeros(self.n), np.zeros(self.n))
