@@ -208,6 +208,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from functools import partial
+from operator import mul
 
 import numpy as np
 
@@ -372,6 +373,7 @@ class TeleoperationEnv(ContactEnv):
     physics = PhysicsSettings(
         dt=1e-3 / PLANT_SUBSTEPS, steps_per_control=PLANT_SUBSTEPS, solver_iterations=10
     )
+    action_floats = True  # _apply_action takes the action's floats
     baselines = {
         "paper": "contactgym.controllers.teleoperation:make_paper",
         "paper_low_kvs": "contactgym.controllers.teleoperation:make_paper_low_kvs",
@@ -666,15 +668,17 @@ class TeleoperationEnv(ContactEnv):
             "time": t,
         }
 
-    def _apply_action(self, a):
+    def _apply_action(self, a: list):
         if self._human:
-            self.slave.set_torques(a * self.slave_model.torque_limit)
+            # the slave's torques a * torque_limit
+            self.slave.set_torques(list(map(mul, a, self.slave_model.torque_limit.tolist())))
             self.master.set_torques(self._master_tau)
             return
         limit = self.slave_model.torque_limit
         tau_s = self.internal_slave.torque(*self._slave_in)  # (4.11), the env's own slave
         self.slave.set_torques(np.clip(tau_s, -limit, limit))
-        self.master.set_torques(a * self.master_model.torque_limit + self._master_tau)
+        # the operator's torques a * torque_limit on the master, added to its law's
+        self.master.set_torques(np.multiply(a, self.master_model.torque_limit) + self._master_tau)
 
     def _on_sphere(self, x) -> tuple:
         """The true sphere's point nearest x: c + (R / ||x - c||) (x - c), 3 floats."""
