@@ -311,7 +311,7 @@ class _ImpactEnv(ContactEnv):
             self._a_meas = [a + n for a, n in zip(self._acc, self._na, strict=True)]
         else:
             self._v_meas, self._a_meas = self._v, self._acc
-        force = r.force[: self.n_force]
+        force = r.force_xyz[: self.n_force]
         if self._force_noisy:
             force = self.force_noise.apply(force, 0.0, self.np_random)
             self._f_meas, self._fn_meas = force, self.normal_sign * float(force[self.normal_axis])

@@ -799,7 +799,7 @@ class SurfaceTrackingEnv(ContactEnv):
 
     def _observe(self):
         self._sample()
-        f = self.contact_reading.force[:2]
+        f = self.contact_reading.force_xyz[:2]
         if self._noisy:
             f = self.noise.apply(f, self.bias, self.np_random)
         p, dp, ddp, lam, dlam = self._refs

@@ -12,23 +12,28 @@ from .bullet import pybullet
 class ContactReading:
     """What the contact sensor reports, all in the world frame.
 
-    force: total contact force on the robot link (normal plus friction), (3,).
+    force: total contact force on the robot link (normal plus friction), (3,); ``force_xyz``
+    the same 3 floats as a tuple.
     normal_force: sum of the normal forces (>= 0), the Lagrange multiplier lambda.
     normal: unit normal pointing from the body to the robot (0 when not in contact), (3,).
     point: normal-force-weighted contact point, (3,).
     n_points: number of contact points; penetration: deepest penetration (m, >= 0).
 
-    A reading is a value, never updated in place. ``normal`` and ``point`` are built when read
-    (a fresh array each time) from the floats the sensor kept: the envs' steps read only the
-    force, its normal part and the penetration.
+    A reading is a value, never updated in place. The arrays ``force``, ``normal`` and
+    ``point`` are built when read (a fresh array each time) from the floats the sensor kept:
+    the envs' steps read the force's floats, the normal force and the penetration.
     """
 
-    __slots__ = ("force", "normal_force", "_normal", "_point", "n_points", "penetration")
+    __slots__ = ("force_xyz", "normal_force", "_normal", "_point", "n_points", "penetration")
 
     def __init__(self, force, normal_force: float, normal, point, n_points: int, penetration):
-        self.force, self.normal_force = force, normal_force
+        self.force_xyz, self.normal_force = tuple(force), normal_force
         self._normal, self._point = normal, point  # 3 floats (a tuple) or an array each
         self.n_points, self.penetration = n_points, penetration
+
+    @property
+    def force(self) -> np.ndarray:
+        return np.array(self.force_xyz, dtype=float)
 
     @property
     def normal(self) -> np.ndarray:
@@ -52,10 +57,9 @@ class ContactReading:
 
 def _no_contact() -> ContactReading:
     """The reading of no contact: zeros (one instance, shared by every read without contact
-    points; its force array read-only)."""
-    force = np.zeros(3)
-    force.flags.writeable = False
-    return ContactReading(force, 0.0, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), 0, 0.0)
+    points)."""
+    zeros = (0.0, 0.0, 0.0)
+    return ContactReading(zeros, 0.0, zeros, zeros, 0, 0.0)
 
 
 NO_CONTACT = _no_contact()
@@ -86,12 +90,10 @@ class ContactSensor:
         if len(points) == 1:  # the usual case (a ball tip): plain floats, no accumulation
             c = points[0]
             fn, n, f1, d1, f2, d2 = c[9], c[7], c[10], c[11], c[12], c[13]
-            force = np.array(
-                (
-                    fn * n[0] + f1 * d1[0] + f2 * d2[0],
-                    fn * n[1] + f1 * d1[1] + f2 * d2[1],
-                    fn * n[2] + f1 * d1[2] + f2 * d2[2],
-                )
+            force = (
+                fn * n[0] + f1 * d1[0] + f2 * d2[0],
+                fn * n[1] + f1 * d1[1] + f2 * d2[1],
+                fn * n[2] + f1 * d1[2] + f2 * d2[2],
             )
             return ContactReading(force, max(fn, 0.0), n, c[6], 1, max(0.0, -c[8]))
         force = np.zeros(3)
@@ -111,7 +113,7 @@ class ContactSensor:
         normal = normal_sum / norm if norm > 0 else np.asarray(points[0][7], float)
         point = point / fn_total if fn_total > 0 else np.asarray(points[0][6], float)
         return ContactReading(
-            force, float(max(fn_total, 0.0)), normal, point, len(points), float(depth)
+            force.tolist(), float(max(fn_total, 0.0)), normal, point, len(points), float(depth)
         )
 
 
@@ -195,7 +197,7 @@ class PadForceWindow:
         """The period's mean forces (after a reset, with no step yet: the current forces) and
         deepest penetration; starts the next period."""
         readings = [s.read() for s in self.sensors]
-        forces = [f for r in readings for f in r.force.tolist()]
+        forces = [f for r in readings for f in r.force_xyz]
         if self._substep > 0:
             acc = [a + f for a, f in zip(self._acc, forces, strict=True)]
             n = self._acc_n + 1
