@@ -131,6 +131,7 @@ import numpy as np
 
 from ..metrics import convergence_time, l2_index
 from ..models.arms import CartesianModel
+from ..models.small import dot3
 from ..sim import FilteredDifference, PhysicsSettings, Robot, quantise
 from .base import ContactEnv, torque_action_space
 from .conditions import CATALOGUE, Condition, Range, condition_table_md
@@ -441,7 +442,7 @@ class CartesianRegulationEnv(ContactEnv):
         u = [f[i] / limit[i] for i in AXES]
         return {
             "error": -math.dist(self._setpoint, self._position) / self._error_scale,
-            "action": -self._action_weight * sum([u_i * u_i for u_i in u]),
+            "action": -self._action_weight * dot3(u, u),  # |u|^2
         }
 
     def _is_success(self) -> bool:
