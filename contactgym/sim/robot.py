@@ -85,8 +85,13 @@ class Robot:
 
     def set_torques(self, tau) -> None:
         """The joint torques (N m or N) re-sent before every physics step until the next call:
-        an array, or a fresh list of floats (kept as it is, not copied)."""
-        self._torque = tau if type(tau) is list else np.asarray(tau, dtype=np.float64).tolist()
+        an array, a fresh list of floats (kept as it is, not copied) or another sequence."""
+        if type(tau) is list:
+            self._torque = tau
+        elif type(tau) is np.ndarray:
+            self._torque = tau.astype(np.float64, copy=False).tolist()
+        else:
+            self._torque = [float(t) for t in tau]
 
     @property
     def torques(self) -> np.ndarray:
